@@ -8,10 +8,10 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from ament_index_python.packages import get_package_share_directory
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rclpy.serialization import deserialize_message, serialize_message
-from ament_index_python.packages import get_package_share_directory
 
 SHARE = Path(get_package_share_directory("slip_msgs"))
 MSG_NAMES = sorted(p.stem for p in (SHARE / "msg").glob("*.msg"))
@@ -22,6 +22,10 @@ _INT_RANGES = {
     "uint32": (0, 2**32 - 1), "int32": (-(2**31), 2**31 - 1),
     "uint64": (0, 2**64 - 1), "int64": (-(2**63), 2**63 - 1), "octet": (0, 255),
 }
+
+
+# CDR strings are NUL-terminated UTF-8: no NUL, no lone surrogates
+_CHARS = st.characters(exclude_categories=("Cs",), exclude_characters="\x00")
 
 
 def _scalar(type_name: str, draw: Any) -> Any:
@@ -35,7 +39,7 @@ def _scalar(type_name: str, draw: Any) -> Any:
     if type_name == "boolean":
         return draw(st.booleans())
     if type_name == "string":
-        return draw(st.text(st.characters(exclude_categories=("Cs",), exclude_characters="\x00"), max_size=12))
+        return draw(st.text(_CHARS, max_size=12))
     raise KeyError(type_name)
 
 

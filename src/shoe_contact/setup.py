@@ -14,7 +14,7 @@ setup(
     zip_safe=True,
     maintainer="SlipGuard developers",
     maintainer_email="dev@slipguard.org",
-    description="SlipGuard shoe-floor contact (seed ch. 2-3): smart-shoe ingest, normal-load model, COP/RCOF, beam-spring and LuGre contact patch.",
+    description="SlipGuard shoe-floor contact (seed ch. 2-3)",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -14,7 +14,7 @@ setup(
     zip_safe=True,
     maintainer="SlipGuard developers",
     maintainer_email="dev@slipguard.org",
-    description="SlipGuard IMU slip detection (seed ch. 5): IMU ingest, gait events, EKF slip estimation, slip indicator.",
+    description="SlipGuard IMU slip detection (seed ch. 5)",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
