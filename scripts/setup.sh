@@ -95,9 +95,16 @@ export CMAKE_PREFIX_PATH="\$_slipguard_root/.venv\${CMAKE_PREFIX_PATH:+:\$CMAKE_
 case \$- in *u*) _slipguard_u=1; set +u;; *) _slipguard_u=0;; esac
 source "\$_slipguard_root/install/setup.bash"
 [ "\$_slipguard_u" = 1 ] && set -u
+# every SlipGuard executable runs by its name (ros2 run <pkg> <exe> on a full ROS install)
+for _slipguard_pkg in "\$_slipguard_root"/install/*/; do
+  _slipguard_pkg="\${_slipguard_pkg%/}"
+  _slipguard_bin="\$_slipguard_pkg/lib/\$(basename "\$_slipguard_pkg")"
+  [ -d "\$_slipguard_bin" ] && case ":\$PATH:" in *":\$_slipguard_bin:"*) ;; *) PATH="\$_slipguard_bin:\$PATH";; esac
+done
+export PATH
 export ROS_AUTOMATIC_DISCOVERY_RANGE="\${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export SLIPGUARD_ROOT="\$_slipguard_root"
-unset _slipguard_root _slipguard_u
+unset _slipguard_root _slipguard_u _slipguard_pkg _slipguard_bin
 EOF
 if ! cmp -s "$ROOT/setup.bash.tmp" "$ROOT/setup.bash" 2>/dev/null; then
   mv "$ROOT/setup.bash.tmp" "$ROOT/setup.bash"

@@ -1,0 +1,16 @@
+# shoe_ingest, one instance per shoe (namespaces /left and /right). Sensor positions come from
+# config/shoe_geometry.yaml (pass it as a params file too); here: timing, QoS and sensor axes
+# as shoe-frame directions (forward, backward, left, right, up, down).
+/**/shoe_ingest:
+  ros__parameters:
+    tolerance: 0.0005          # [s]
+    max_wait: 0.02             # [s]
+    silence_timeout: 0.1       # [s]
+    time_jump_reset: 1.0       # [s]
+    input_reliability: best_effort
+    input_depth: 100
+    pressure_cells: 32
+    negative_pressure_limit: 5000.0   # [Pa]
+    mounting:
+      heel_wrench: {axes: [forward, left, up]}
+      forefoot_wrench: {axes: [forward, left, up]}

@@ -1,0 +1,267 @@
+"""slip_pipeline: bring up a SlipGuard node graph, or run one executable as ``ros2 run`` does.
+
+Usage::
+
+    slip_pipeline launch ingest                    # config/pipeline_ingest.yaml, a process per node
+    slip_pipeline launch ingest --single-process   # all nodes in one MultiThreadedExecutor
+    slip_pipeline launch ingest --duration 10      # stop after 10 s
+    slip_pipeline show ingest                      # print the command of every node
+    slip_pipeline run slip_detection imu_ingest --ros-args -r __ns:=/left
+
+``launch`` forwards SIGINT/SIGTERM to the nodes, stops them cleanly (SIGINT, then SIGTERM,
+then SIGKILL after a grace period) and fails loudly, naming the node, when a required node
+dies. There is no ``ros2`` CLI or ``launch`` on PyPI: on a full ROS 2 install the launch files
+in slip_bringup/launch start the same graph with the same params files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import importlib
+import importlib.metadata
+import inspect
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from types import FrameType, ModuleType
+from typing import Any
+
+from slip_bringup.core.graph import Graph, GraphError, NodeSpec, load_graph, resolve_graph_path
+
+GRACE_S = 5.0
+
+
+class PipelineError(RuntimeError):
+    """The graph could not be started or a required node failed."""
+
+
+def config_dir() -> Path:
+    """The workspace's config/ folder ($SLIPGUARD_ROOT/config, else ./config)."""
+    root = os.environ.get("SLIPGUARD_ROOT")
+    return Path(root) / "config" if root else Path.cwd() / "config"
+
+
+def executable_path(package: str, executable: str) -> Path:
+    """Resolve an executable through the ament index, as ``ros2 run`` does."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+    try:
+        prefix = Path(get_package_prefix(package))
+    except PackageNotFoundError as err:
+        raise PipelineError(
+            f"package {package!r} is not in the ament index (AMENT_PREFIX_PATH): build the "
+            "workspace (make setup) and source setup.bash"
+        ) from err
+    path = prefix / "lib" / package / executable
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        found = sorted(p.name for p in (prefix / "lib" / package).glob("*")) if (
+            prefix / "lib" / package).is_dir() else []
+        raise PipelineError(
+            f"package {package!r} has no executable {executable!r} "
+            f"(it has: {', '.join(found) or 'none'})"
+        )
+    return path
+
+
+def node_command(spec: NodeSpec) -> list[str]:
+    """The command line of a node in multi-process mode."""
+    return [str(executable_path(spec.package, spec.executable)), *spec.args, *spec.ros_args()]
+
+
+# -- multi-process --------------------------------------------------------------------------
+class _Child:
+    def __init__(self, spec: NodeSpec) -> None:
+        self.spec = spec
+        self.proc = subprocess.Popen(
+            node_command(spec), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL, start_new_session=True, text=True, bufsize=1,
+        )
+        self.thread = threading.Thread(target=self._pump, daemon=True)
+        self.thread.start()
+
+    def _pump(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            sys.stderr.write(f"[{self.spec.label}] {line}")
+        sys.stderr.flush()
+
+    def signal(self, sig: int) -> None:
+        if self.proc.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(self.proc.pid, sig)
+
+
+def launch_processes(graph: Graph, duration: float | None) -> int:
+    """Start every node as its own process and supervise them; returns the exit status."""
+    stop = threading.Event()
+    received: list[int] = []
+
+    def on_signal(signum: int, _frame: FrameType | None) -> None:
+        received.append(signum)
+        stop.set()
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    children: list[_Child] = []
+    status = 0
+    try:
+        for spec in graph.nodes:
+            children.append(_Child(spec))
+        _log(f"graph {graph.name!r}: started {len(children)} processes "
+             f"({', '.join(c.spec.label for c in children)})")
+        deadline = time.monotonic() + duration if duration else None
+        while not stop.is_set():
+            for c in children:
+                rc = c.proc.poll()
+                if rc is not None and c.spec.required:
+                    _log(f"node {c.spec.label!r} ({c.spec.package}/{c.spec.executable}) "
+                         f"died with exit code {rc}: stopping the graph", error=True)
+                    status = 1
+                    stop.set()
+            if deadline is not None and time.monotonic() >= deadline:
+                stop.set()
+            stop.wait(0.05)
+    finally:
+        _stop_children(children)
+        for s, h in old.items():
+            signal.signal(s, h)
+    if received:
+        _log(f"stopped on signal {signal.Signals(received[0]).name}")
+    return status
+
+
+def _stop_children(children: Sequence[_Child]) -> None:
+    for sig, wait_s in ((signal.SIGINT, GRACE_S), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+        alive = [c for c in children if c.proc.poll() is None]
+        if not alive:
+            break
+        for c in alive:
+            c.signal(sig)
+        end = time.monotonic() + wait_s
+        while time.monotonic() < end and any(c.proc.poll() is None for c in alive):
+            time.sleep(0.02)
+        if sig != signal.SIGINT:
+            for c in alive:
+                if c.proc.poll() is None or c.proc.returncode < 0:
+                    _log(f"node {c.spec.label!r} did not stop on SIGINT; sent "
+                         f"{signal.Signals(sig).name}", error=True)
+    for c in children:
+        c.thread.join(timeout=1.0)
+
+
+# -- single process -------------------------------------------------------------------------
+def node_class(spec: NodeSpec) -> type[Any]:
+    """The Node subclass behind an executable (the one defined in its entry point's module)."""
+    from rclpy.node import Node
+
+    eps = [e for e in importlib.metadata.entry_points(group="console_scripts")
+           if e.name == spec.executable and e.value.split(".")[0] == spec.package]
+    if not eps:
+        raise PipelineError(f"node {spec.label!r}: no console script {spec.executable!r} in "
+                            f"package {spec.package!r}")
+    module: ModuleType = importlib.import_module(eps[0].value.split(":")[0])
+    classes = [c for _, c in inspect.getmembers(module, inspect.isclass)
+               if issubclass(c, Node) and c.__module__ == module.__name__]
+    if len(classes) != 1:
+        raise PipelineError(
+            f"node {spec.label!r}: {module.__name__} must define exactly one Node subclass to run "
+            f"in --single-process mode (found {[c.__name__ for c in classes]})"
+        )
+    return classes[0]
+
+
+def launch_single_process(graph: Graph, duration: float | None) -> int:
+    """Run every node in this process on one MultiThreadedExecutor."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+
+    rclpy.init(args=["--ros-args"])
+    executor = MultiThreadedExecutor()
+    nodes: list[Any] = []
+    try:
+        for spec in graph.nodes:
+            cls = node_class(spec)
+            try:
+                node = cls(cli_args=spec.ros_args())
+            except TypeError as err:
+                raise PipelineError(
+                    f"node {spec.label!r}: {cls.__name__}.__init__ must accept **kwargs and pass "
+                    "them to Node.__init__ to run in --single-process mode"
+                ) from err
+            except Exception as err:
+                raise PipelineError(f"node {spec.label!r} failed to start: {err}") from err
+            if spec.autostart and hasattr(node, "trigger_configure"):
+                node.trigger_configure()
+                node.trigger_activate()
+            nodes.append(node)
+            executor.add_node(node)
+        _log(f"graph {graph.name!r}: {len(nodes)} nodes in one process")
+        if duration:
+            timer_node = nodes[0]
+            timer_node.create_timer(duration, lambda: rclpy.try_shutdown())
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        for n in nodes:
+            if hasattr(n, "trigger_shutdown"):
+                try:
+                    n.trigger_shutdown()
+                except Exception as err:
+                    _log(f"{n.get_name()}: shutdown transition failed: {err}", error=True)
+            n.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown()
+    return 0
+
+
+def _log(msg: str, error: bool = False) -> None:
+    prefix = "[slip_pipeline] error: " if error else "[slip_pipeline] "
+    print(f"{prefix}{msg}", file=sys.stderr, flush=True)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Command-line entry point."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if args[:1] == ["run"]:
+        if len(args) < 3:
+            sys.exit("usage: slip_pipeline run <package> <executable> [args...]")
+        try:
+            exe = executable_path(args[1], args[2])
+        except PipelineError as err:
+            sys.exit(f"slip_pipeline run: {err}")
+        os.execv(str(exe), [str(exe), *args[3:]])
+
+    parser = argparse.ArgumentParser(prog="slip_pipeline", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    p_launch = sub.add_parser("launch", help="bring up a graph")
+    p_launch.add_argument("graph", help="graph name (config/pipeline_<name>.yaml) or file")
+    p_launch.add_argument("--single-process", action="store_true",
+                          help="all nodes in one process on a MultiThreadedExecutor")
+    p_launch.add_argument("--duration", type=float, default=None,
+                          help="stop after this many seconds")
+    p_show = sub.add_parser("show", help="print the command line of every node")
+    p_show.add_argument("graph")
+    sub.add_parser("run", help="run <package> <executable> [args...] (as ros2 run)")
+    ns = parser.parse_args(args)
+    try:
+        graph = load_graph(resolve_graph_path(ns.graph, config_dir()))
+        if ns.cmd == "show":
+            for spec in graph.nodes:
+                print(f"{spec.label}: {' '.join(node_command(spec))}")
+            return
+        if ns.single_process:
+            sys.exit(launch_single_process(graph, ns.duration))
+        sys.exit(launch_processes(graph, ns.duration))
+    except (GraphError, PipelineError) as err:
+        sys.exit(f"slip_pipeline: {err}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,110 @@
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from slip_bringup.core.alignment import (
+    REJECT_BACKWARDS,
+    REJECT_DUPLICATE,
+    REJECT_NON_FINITE,
+    AlignmentError,
+    AlignmentTiming,
+    StampAligner,
+    validate_timing,
+)
+
+MS = 1_000_000
+SENSORS = ("a", "b", "c")
+
+
+def make(tol=MS // 2, wait=20 * MS, reset=1000 * MS):
+    return StampAligner(SENSORS, tolerance_ns=tol, max_wait_ns=wait, time_jump_reset_ns=reset)
+
+
+def feed(al, events):
+    frames = []
+    for sensor, stamp, value in events:
+        frames += al.push(sensor, stamp, (sensor, stamp), (value,))
+    return frames
+
+
+def test_complete_frames_in_any_arrival_order():
+    al = make()
+    ev = []
+    for k in range(10):
+        for s, jitter in zip(SENSORS, (0, 100_000, -200_000), strict=True):
+            ev.append((s, 10 * MS + k * MS + jitter, 1.0))
+    # sensors deliver in bursts: all of a, then b, then c
+    ev.sort(key=lambda e: (SENSORS.index(e[0]), e[1]))
+    frames = feed(al, ev)
+    assert len(frames) == 10
+    assert [f.stamp_ns for f in frames] == sorted(f.stamp_ns for f in frames)
+    for k, f in enumerate(frames):
+        assert all(abs(t - (10 * MS + k * MS)) <= 200_000 for t, _ in f.samples.values())
+        assert f.max_skew_ns <= MS // 2
+
+
+def test_bad_samples_are_rejected_with_reason_and_never_used():
+    al = make()
+    frames = feed(al, [("a", 10 * MS, math.nan), ("a", 10 * MS, 1.0), ("a", 10 * MS, 1.0),
+                       ("a", 9 * MS, 1.0), ("b", 10 * MS, math.inf), ("b", 10 * MS, 1.0),
+                       ("c", 10 * MS, 1.0)])
+    assert len(frames) == 1
+    assert al.stats["a"].rejected == {REJECT_NON_FINITE: 1, REJECT_DUPLICATE: 1,
+                                      REJECT_BACKWARDS: 1}
+    assert al.stats["b"].rejected == {REJECT_NON_FINITE: 1}
+    assert frames[0].samples["a"][1] == ("a", 10 * MS)
+
+
+def test_silent_sensor_blocks_frames_and_is_reported():
+    al = make()
+    ev = [(s, k * MS, 1.0) for k in range(1, 100) for s in ("a", "b")]
+    frames = feed(al, ev)
+    assert frames == []
+    assert al.pending() <= 2 * 21  # nothing older than max_wait is kept
+    assert al.stats["a"].unmatched > 70
+    silent = dict(al.silent_sensors(al.newest_stamp_ns, 50 * MS))
+    assert set(silent) == {"c"} and math.isinf(silent["c"])
+    assert "no partner sample from c" in al.rejections[-1].reason
+    # c comes back: frames resume
+    frames = feed(al, [(s, 100 * MS, 1.0) for s in SENSORS])
+    assert len(frames) == 1
+
+
+def test_time_reset_on_looped_bag():
+    al = make()
+    first = feed(al, [(s, (5000 + k) * MS, 1.0) for k in range(5) for s in SENSORS])
+    again = feed(al, [(s, (10 + k) * MS, 1.0) for k in range(5) for s in SENSORS])
+    assert len(first) == 5
+    assert len(again) >= 4  # at most the frame at the jump is lost, and it is counted
+    assert all(al.stats[s].time_resets == 1 for s in SENSORS)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(SENSORS), st.integers(0, 200), st.booleans()),
+                max_size=200))
+def test_invariants_under_arbitrary_input(events):
+    al = make(tol=MS, wait=5 * MS)
+    ev = [(s, t * MS // 2, math.nan if bad else 1.0) for s, t, bad in events]
+    frames = feed(al, ev)
+    stamps = [f.stamp_ns for f in frames]
+    assert stamps == sorted(set(stamps))  # strictly increasing
+    used = set()
+    for f in frames:
+        ts = [t for t, _ in f.samples.values()]
+        assert max(ts) - min(ts) <= MS
+        for s, (t, payload) in f.samples.items():
+            assert payload == (s, t)
+            assert (s, t) not in used  # each sample at most once
+            used.add((s, t))
+    nan_samples = {(s, t * MS // 2) for s, t, bad in events if bad}
+    assert not (used & nan_samples) or any(
+        (s, t * MS // 2) in used and not bad for s, t, bad in events)
+
+
+def test_timing_validation():
+    assert validate_timing(AlignmentTiming(0.0005, 0.02, 0.1, 1.0)) is None
+    assert "max_wait" in validate_timing(AlignmentTiming(0.05, 0.02, 0.1, 1.0))
+    assert "finite" in validate_timing(AlignmentTiming(math.nan, 0.02, 0.1, 1.0))
+    with pytest.raises(AlignmentError):
+        StampAligner(("a", "a"), 1, 2, 3)
