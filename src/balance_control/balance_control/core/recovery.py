@@ -1,0 +1,272 @@
+"""Balance recovery pipeline step: estimator + phase tracker + hybrid controller + assist.
+
+Pure Python (no ROS): the balance_controller node feeds it the fields of SlipState,
+ContactPatch and GaitEvent and turns :class:`RecoveryOutput` into messages.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from balance_control.core.assist import AssistConfig, KneeAssist, KneeAssistPlanner, disengaged
+from balance_control.core.controller import (
+    ControllerConfig,
+    ControlOutput,
+    HybridRecoveryController,
+    Phase,
+)
+from balance_control.core.estimator import (
+    LimbGeometry,
+    LipEstimate,
+    estimate_lip_state,
+    hip_offset,
+    knee_flexion,
+    trailing_leg_angle,
+)
+from balance_control.core.lip import LipParams, com_position
+from balance_control.core.phase import SIDES, PhaseConfig, PhaseDecision, PhaseTracker, other_side
+
+HEEL_STRIKE = 1
+TOE_OFF = 3
+
+
+@dataclass
+class _LegData:
+    stamp: float = math.nan
+    detection: float = math.nan
+    heel_strike: float = math.nan
+    x_s: float = math.nan
+    xdot_s: float = math.nan
+    q1: float = math.nan
+    q2: float = math.nan
+    v_hip: float = math.nan
+    contact_stamp: float = math.nan
+    cop_x: float = math.nan
+    normal_force: float = math.nan
+
+
+@dataclass(frozen=True)
+class RecoveryConfig:
+    """Everything the recovery step needs."""
+
+    lip: LipParams
+    geometry: LimbGeometry
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    phase: PhaseConfig = field(default_factory=PhaseConfig)
+    assist: AssistConfig = field(default_factory=AssistConfig)
+    device_side: str = "right"
+
+
+@dataclass(frozen=True)
+class RecoveryOutput:
+    """Result of one step (fields of RecoveryTarget and AssistCommand plus diagnostics)."""
+
+    stamp: float
+    decision: PhaseDecision
+    estimate: LipEstimate | None
+    control: ControlOutput | None
+    assist: KneeAssist
+    com_x: float
+    com_velocity: float
+    zmp_fallback: bool
+    state_invalid: bool
+    slip_duration_predicted: float
+    step_time: float
+    step_length_desired: float
+
+
+class BalanceRecovery:
+    """Stateful recovery step fed by the pipeline's messages (as plain values)."""
+
+    def __init__(self, config: RecoveryConfig) -> None:
+        """Create the estimator, phase tracker, controller and assist planner."""
+        self.config = config
+        self.tracker = PhaseTracker(config.phase)
+        self.controller = HybridRecoveryController(config.lip, config.controller)
+        self.assist = KneeAssistPlanner(config.assist)
+        self.legs = {s: _LegData() for s in SIDES}
+        self.rejected_inputs = 0
+        self._last_reference = ""
+        self._last_prediction = math.nan
+
+    # -- inputs ------------------------------------------------------------------------------
+    def on_slip_state(
+        self,
+        side: str,
+        stamp: float,
+        in_stance: bool,
+        slip_detected: bool,
+        detection_stamp: float,
+        heel_strike_stamp: float,
+        x_s: float,
+        xdot_s: float,
+        q1: float,
+        q2: float,
+        v_hip: float,
+    ) -> bool:
+        """Store a SlipState; returns False (and counts it) when it is stale or out of order."""
+        leg = self.legs[side]
+        if not math.isfinite(stamp) or (math.isfinite(leg.stamp) and stamp <= leg.stamp):
+            self.rejected_inputs += 1
+            return False
+        leg.stamp = stamp
+        leg.detection = detection_stamp if detection_stamp > 0.0 else math.nan
+        leg.heel_strike = heel_strike_stamp if heel_strike_stamp > 0.0 else math.nan
+        leg.x_s, leg.xdot_s, leg.q1, leg.q2, leg.v_hip = x_s, xdot_s, q1, q2, v_hip
+        obs = self.tracker.sides[side]
+        obs.slip_stamp = stamp
+        obs.in_stance = bool(in_stance)
+        obs.slip_detected = bool(slip_detected)
+        obs.xdot_s = xdot_s
+        obs.heel_strike = leg.heel_strike
+        return True
+
+    def on_contact_patch(
+        self, side: str, stamp: float, in_contact: bool, cop_x: float, normal_force: float
+    ) -> bool:
+        """Store a ContactPatch; returns False when stale or out of order."""
+        leg = self.legs[side]
+        if not math.isfinite(stamp) or (
+            math.isfinite(leg.contact_stamp) and stamp <= leg.contact_stamp
+        ):
+            self.rejected_inputs += 1
+            return False
+        leg.contact_stamp = stamp
+        leg.cop_x = cop_x if in_contact else math.nan
+        leg.normal_force = normal_force if in_contact else math.nan
+        obs = self.tracker.sides[side]
+        obs.contact_stamp = stamp
+        obs.in_contact = bool(in_contact)
+        return True
+
+    def on_gait_event(self, side: str, stamp: float, event: int) -> bool:
+        """Store a GaitEvent (heel strike / toe-off); other events are ignored."""
+        if not math.isfinite(stamp):
+            self.rejected_inputs += 1
+            return False
+        obs = self.tracker.sides[side]
+        if event == HEEL_STRIKE:
+            obs.last_heel_strike_event = (
+                max(stamp, obs.last_heel_strike_event)
+                if math.isfinite(obs.last_heel_strike_event)
+                else stamp
+            )
+        elif event == TOE_OFF:
+            obs.last_toe_off_event = (
+                max(stamp, obs.last_toe_off_event)
+                if math.isfinite(obs.last_toe_off_event)
+                else stamp
+            )
+        return True
+
+    # -- step ---------------------------------------------------------------------------------
+    def step(self, now: float) -> RecoveryOutput:
+        """Run one control step at time ``now`` (the newest input stamp)."""
+        cfg = self.config
+        decision = self.tracker.update(now)
+        side = decision.stance_side
+        if not side:
+            self.assist.reset()
+            return RecoveryOutput(
+                now,
+                decision,
+                None,
+                None,
+                disengaged(cfg.assist.command_duration),
+                math.nan,
+                math.nan,
+                True,
+                True,
+                math.nan,
+                math.nan,
+                math.nan,
+            )
+        if side != self._last_reference:
+            self.controller.reset()  # x_s relabelled (ch. 6.2)
+            self._last_reference = side
+        leg = self.legs[side]
+        oth = self.legs[other_side(side)]
+        fresh_contact = (
+            math.isfinite(leg.contact_stamp) and now - leg.contact_stamp <= cfg.phase.stale_after
+        )
+        other_cop = math.nan
+        if (
+            math.isfinite(oth.cop_x)
+            and math.isfinite(oth.contact_stamp)
+            and now - oth.contact_stamp <= cfg.phase.stale_after
+            and math.isfinite(oth.q1 + oth.q2 + leg.q1 + leg.q2)
+        ):
+            # other heel in the stance frame: through the common hip of both 2-link limbs
+            hip = leg.x_s + hip_offset(leg.q1, leg.q2, cfg.geometry)
+            other_cop = hip - hip_offset(oth.q1, oth.q2, cfg.geometry) + oth.cop_x
+        est = estimate_lip_state(
+            leg.x_s,
+            leg.xdot_s,
+            leg.q1,
+            leg.q2,
+            leg.v_hip,
+            cfg.geometry,
+            cop_x=leg.cop_x if fresh_contact else math.nan,
+            normal_force=leg.normal_force,
+            other_cop_world=other_cop,
+            other_normal_force=oth.normal_force,
+        )
+        zmp_measured = est.zmp - est.x_s if math.isfinite(est.zmp) else math.nan
+        trailing = math.nan
+        if decision.phase == Phase.S3 and math.isfinite(oth.q1 + oth.q2) and est.valid:
+            trailing_heel = est.x1 - hip_offset(oth.q1, oth.q2, cfg.geometry)
+            trailing = trailing_leg_angle(est.x1, trailing_heel, cfg.controller.pendulum_length)
+        phase = decision.phase
+        slipping_phase = phase.slipping
+        delta_dot = est.delta_dot if slipping_phase else est.v1
+        control = self.controller.step(
+            now,
+            phase,
+            est.delta,
+            delta_dot,
+            est.v1,
+            zmp_measured=zmp_measured,
+            trailing_angle=trailing,
+            recovering=decision.slip_active,
+        )
+        if control.slip_prediction is not None:
+            self._last_prediction = control.slip_prediction.total
+        if not decision.slip_active:
+            self._last_prediction = math.nan
+        on_device = (
+            decision.slip_active
+            and decision.slipping_side == cfg.device_side
+            and slipping_phase
+            and side == cfg.device_side
+        )
+        dev = self.legs[cfg.device_side]
+        knee = knee_flexion(dev.q1, dev.q2)
+        assist = self.assist.step(
+            now, on_device, dev.detection if on_device else math.nan, dev.heel_strike, knee
+        )
+        com_x = com_position(cfg.lip, est.x1, est.x_s) if est.valid else math.nan
+        v_s = est.v_s if slipping_phase else 0.0
+        com_v = (
+            (cfg.lip.m1 * est.v1 + cfg.lip.m2 * v_s) / cfg.lip.total_mass if est.valid else math.nan
+        )
+        step_time = (
+            control.step_end_time - now if math.isfinite(control.step_end_time) else math.nan
+        )
+        step_length = math.nan
+        if decision.slip_active and control.slip_prediction is not None:
+            step_length = control.slip_prediction.step_length
+        return RecoveryOutput(
+            stamp=now,
+            decision=decision,
+            estimate=est,
+            control=control,
+            assist=assist,
+            com_x=com_x,
+            com_velocity=com_v,
+            zmp_fallback=not math.isfinite(zmp_measured),
+            state_invalid=not est.valid,
+            slip_duration_predicted=self._last_prediction,
+            step_time=step_time,
+            step_length_desired=step_length,
+        )
