@@ -5,10 +5,12 @@ Only conversions live here; no algorithm does.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rclpy.executors import Executor, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.qos import (
     HistoryPolicy,
     QoSProfile,
@@ -82,3 +84,27 @@ def _fmt(v: object) -> str:
     if isinstance(v, float):
         return f"{v:.6g}"
     return str(v)
+
+
+EXECUTOR_ENV = "SLIPGUARD_EXECUTOR"
+
+
+def make_executor(kind: str | None = None) -> Executor:
+    """The executor a SlipGuard process spins.
+
+    Args:
+        kind: ``single`` (SingleThreadedExecutor, the default), ``multi``
+            (MultiThreadedExecutor) or ``events`` (rclpy.experimental.EventsExecutor, several
+            times less overhead per callback; experimental in Jazzy). None reads the
+            ``SLIPGUARD_EXECUTOR`` environment variable.
+    """
+    kind = kind or os.environ.get(EXECUTOR_ENV, "single")
+    if kind == "single":
+        return SingleThreadedExecutor()
+    if kind == "multi":
+        return MultiThreadedExecutor()
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    raise ValueError(f"{EXECUTOR_ENV} must be single, multi or events, got {kind!r}")

@@ -14,7 +14,9 @@ Publishes:
 Each sensor's mounting rotation (``mounting.<imu>.axes``: anatomical axis names, checked at
 start-up) is applied, the five samples of one instant are matched by stamp
 (slip_bringup.core.alignment), and a sample that is non-finite, repeats or goes back in time
-is rejected and counted: no frame is ever built from bad or stale data.
+is rejected and counted: no frame is ever built from bad or stale data. Samples are read
+from and frames written to serialized CDR directly (slip_detection.core.imu_cdr): message
+objects cost more than the whole alignment at 10 x 1 kHz.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from rclpy.executors import ExternalShutdownException
 from sensor_msgs.msg import Imu
 from slip_bringup.core.alignment import AlignedFrame, AlignmentTiming
 from slip_bringup.ingest_node import AlignedIngestNode, IngestConfigError
-from slip_bringup.node_utils import STATE_QOS, ns_to_stamp, stamp_to_ns
+from slip_bringup.node_utils import STATE_QOS, make_executor
 
 from slip_detection.core.imu_alignment import (
     IMU_NAMES,
@@ -39,7 +41,10 @@ from slip_detection.core.imu_alignment import (
     rotate,
     segment_axes,
 )
-from slip_msgs.msg import ImuSample, LegImu
+from slip_detection.core.imu_cdr import CdrError, read_imu, write_leg_imu
+from slip_msgs.msg import LegImu
+
+Values = tuple[float, float, float, float, float, float]
 
 #: defaults for 100 Hz - 1 kHz IMUs: half a 1 kHz period of stamp spread, 20 ms of waiting
 DEFAULT_TIMING = AlignmentTiming(
@@ -47,7 +52,7 @@ DEFAULT_TIMING = AlignmentTiming(
 )
 
 
-class ImuIngest(AlignedIngestNode[Imu]):
+class ImuIngest(AlignedIngestNode[Values]):
     """Align, rotate and validate the five IMUs of one leg into LegImu frames."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -68,44 +73,36 @@ class ImuIngest(AlignedIngestNode[Imu]):
             self._rot[name] = rot.tolist()
         self._pub = self.create_publisher(LegImu, "imu/leg", STATE_QOS)
         self._subs = [
-            self.create_subscription(Imu, f"imu/{name}", self._callback(name), self.input_qos)
+            self.create_subscription(Imu, f"imu/{name}", self._callback(name), self.input_qos,
+                                     raw=True)
             for name in IMU_NAMES
         ]
         self._sequence = 0
+        self._frame_id = f"{self.side}_leg"
         self.get_logger().info(
             f"{self.side} leg: {', '.join(IMU_NAMES)} -> {self._pub.topic_name}")
 
-    def _callback(self, name: str) -> Callable[[Imu], None]:
-        def on_imu(msg: Imu) -> None:
-            w, a = msg.angular_velocity, msg.linear_acceleration
-            for frame in self.offer(name, stamp_to_ns(msg.header.stamp), msg,
-                                    (w.x, w.y, w.z, a.x, a.y, a.z)):
+    def _callback(self, name: str) -> Callable[[bytes], None]:
+        def on_imu(data: bytes) -> None:
+            try:
+                stamp, values = read_imu(data)
+            except CdrError as err:
+                self.aligner.reject(name, -1, f"malformed message: {err}")
+                return
+            for frame in self.offer(name, stamp, values, values):
                 self._publish(frame)
         return on_imu
 
-    def _sample(self, name: str, stamp_ns: int, msg: Imu) -> ImuSample:
-        r = self._rot[name]
-        w, a = msg.angular_velocity, msg.linear_acceleration
-        out = ImuSample(stamp=ns_to_stamp(stamp_ns))
-        ov, oa = out.angular_velocity, out.linear_acceleration
-        ov.x, ov.y, ov.z = rotate(r, w.x, w.y, w.z)
-        oa.x, oa.y, oa.z = rotate(r, a.x, a.y, a.z)
-        return out
-
-    def _publish(self, frame: AlignedFrame[Imu]) -> None:
-        s = frame.samples
-        out = LegImu(
-            side=self.side, max_skew=frame.max_skew_ns * 1e-9, sequence=self._sequence,
-            thigh_proximal=self._sample("thigh_proximal", *s["thigh_proximal"]),
-            thigh_distal=self._sample("thigh_distal", *s["thigh_distal"]),
-            shank_proximal=self._sample("shank_proximal", *s["shank_proximal"]),
-            shank_distal=self._sample("shank_distal", *s["shank_distal"]),
-            heel=self._sample("heel", *s["heel"]),
-        )
-        out.header.stamp = ns_to_stamp(frame.stamp_ns)
-        out.header.frame_id = f"{self.side}_leg"
+    def _publish(self, frame: AlignedFrame[Values]) -> None:
+        samples = []
+        for name in IMU_NAMES:
+            stamp, (wx, wy, wz, ax, ay, az) = frame.samples[name]
+            r = self._rot[name]
+            samples.append((stamp, rotate(r, wx, wy, wz) + rotate(r, ax, ay, az)))
+        self._pub.publish(write_leg_imu(
+            frame.stamp_ns, self._frame_id, self.side, samples, frame.max_skew_ns * 1e-9,
+            self._sequence))
         self._sequence = (self._sequence + 1) & 0xFFFFFFFF
-        self._pub.publish(out)
 
 
 def main(args: list[str] | None = None) -> None:
@@ -114,7 +111,9 @@ def main(args: list[str] | None = None) -> None:
     node = None
     try:
         node = ImuIngest()
-        rclpy.spin(node)
+        executor = make_executor()
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (IngestConfigError, MountingError) as err:
