@@ -33,8 +33,8 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / CLK_TCK
 
 
-def publisher(rate: float, seconds: float, ready: mp.Event, go: mp.Event,
-              sent: mp.Value) -> None:  # type: ignore[type-arg]
+def publisher(rate: float, seconds: float, ready: Any, go: Any, sent: Any) -> None:
+    """Publish the ten IMU streams at ``rate`` (ready/go: mp.Event, sent: mp.Value)."""
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.serialization import serialize_message
