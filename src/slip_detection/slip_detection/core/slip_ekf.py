@@ -1,0 +1,98 @@
+"""EKF slip estimation of seed ch. 5.3.3 on filterpy's ExtendedKalmanFilter.
+
+State x = [x_s, xdot_s, q1, q2] (5.5), input w = gyros and the IMU-pair angular
+accelerations (5.6), (5.7), outputs y = [a_hx, 0, 0] against h = [f_s, h_s, g_s]
+(5.8)-(5.11). The prediction is the nonlinear discrete transition of
+:func:`slip_model.transition` (our own predict; filterpy's is linear); the update is
+filterpy's ``update`` with the analytic Jacobian, after a Mahalanobis gate on the innovation.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+
+from slip_detection.core.config import EkfConfig, LegGeometry
+from slip_detection.core.slip_model import FloatArray, outputs, transition
+
+
+class SlipEKF:
+    """One stance's slip EKF: started at heel strike, stepped once per IMU sample."""
+
+    def __init__(self, geo: LegGeometry, cfg: EkfConfig) -> None:
+        """Create an inactive filter with the covariances of ``cfg``."""
+        self.geo = geo
+        self.cfg = cfg
+        self.kf = ExtendedKalmanFilter(dim_x=4, dim_z=3)
+        self.kf.R = np.diag([cfg.r_accel**2, cfg.r_velocity**2, cfg.r_position**2])
+        self._q_rates = np.array([cfg.q_x**2, cfg.q_xdot**2, cfg.q_angle**2, cfg.q_angle**2])
+        self._z = np.zeros(3)
+        self.active = False
+        self.q1_0 = 0.0
+        self.q2_0 = 0.0
+        self.v_hip = 0.0
+        self.elapsed = 0.0
+        self.rejected = 0  # gated updates in this run
+        self.last_nis = math.nan  # normalised innovation squared of the last update
+
+    @property
+    def x(self) -> FloatArray:
+        """State [x_s, xdot_s, q1, q2]."""
+        return self.kf.x  # type: ignore[no-any-return]
+
+    @property
+    def P(self) -> FloatArray:  # noqa: N802 (Kalman notation)
+        """State covariance (4x4)."""
+        return self.kf.P  # type: ignore[no-any-return]
+
+    def start(self, q1_0: float, q2_0: float, v_hip: float) -> None:
+        """Start at heel strike: x_s = 0, xdot_s = 0 (uncertain), q from the IMU tilts."""
+        cfg = self.cfg
+        self.kf.x = np.array([0.0, 0.0, q1_0, q2_0])
+        self.kf.P = np.diag([1e-8, cfg.p0_xdot**2, cfg.p0_angle**2, cfg.p0_angle**2])
+        self.q1_0 = q1_0
+        self.q2_0 = q2_0
+        self.v_hip = v_hip
+        self.elapsed = 0.0
+        self.rejected = 0
+        self.last_nis = math.nan
+        self.active = True
+
+    def stop(self) -> None:
+        """End this run (hold time over, heel off, reset)."""
+        self.active = False
+
+    def step(
+        self, dt: float, w_s: float, w_t: float, alpha_s: float, alpha_t: float, a_hx: float,
+        foot_rate: float, foot_delta: float,
+    ) -> bool:
+        """Predict over dt, then update with (5.8)-(5.10); return False if the gate rejected.
+
+        ``dt = 0`` (the heel-strike sample itself) only updates.
+        """
+        kf = self.kf
+        if dt > 0.0:
+            x_new, F = transition(self.geo, kf.x, w_s, w_t, alpha_s, alpha_t, dt)
+            kf.x = x_new
+            kf.P = F @ kf.P @ F.T + np.diag(self._q_rates * dt)
+            self.elapsed += dt
+        h, H = outputs(
+            self.geo, kf.x, w_s, w_t, alpha_s, alpha_t, self.q1_0, self.q2_0, foot_rate,
+            foot_delta, self.v_hip, self.elapsed,
+        )
+        z = self._z
+        z[0] = a_hx
+        innovation = z - h
+        S = H @ kf.P @ H.T + kf.R
+        try:
+            nis = float(innovation @ np.linalg.solve(S, innovation))
+        except np.linalg.LinAlgError:
+            nis = math.inf
+        self.last_nis = nis
+        if not nis <= self.cfg.gate_chi2:
+            self.rejected += 1
+            return False
+        kf.update(z, HJacobian=lambda _x: H, Hx=lambda _x: h)
+        return True

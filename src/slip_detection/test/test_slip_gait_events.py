@@ -1,0 +1,63 @@
+"""Gait events on synthetic walking: heel strike, heel off, toe off, standing still."""
+
+import math
+
+import numpy as np
+import pytest
+from slip_detection.core.config import EventConfig
+from slip_detection.core.gait_events import HEEL_OFF, HEEL_STRIKE, TOE_OFF, GaitEventDetector
+from slip_detection.core.synthetic import TOE_OFF_PHASE, synthetic_walk
+
+
+def _run(data):
+    det = GaitEventDetector(EventConfig())
+    events = []
+    last = None
+    for row in data:
+        t = row[0]
+        dt = 0.0 if last is None else t - last
+        last = t
+        events += det.update(t, dt, row[1], row[3])
+    return events
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.05])
+def test_heel_strike_heel_off_toe_off_on_synthetic_gait(noise):
+    w = synthetic_walk(n_strides=8, gyro_noise=noise, seed=3)
+    events = _run(w.data)
+    hs = np.array([e.stamp for e in events if e.kind == HEEL_STRIKE])
+    ho = np.array([e.stamp for e in events if e.kind == HEEL_OFF])
+    to = np.array([e.stamp for e in events if e.kind == TOE_OFF])
+    assert len(hs) == 8
+    assert np.max(np.abs(hs - w.heel_strikes)) < 0.02
+    assert len(ho) == 8
+    assert np.all(ho > w.heel_offs - 0.02) and np.all(ho < w.heel_offs + 0.08)
+    assert len(to) == 8
+    to_true = w.heel_strikes + TOE_OFF_PHASE * 1.05
+    assert np.max(np.abs(to - to_true)) < 0.08
+    strides = [e.stride_time for e in events if e.kind == HEEL_STRIKE]
+    assert math.isnan(strides[0])
+    assert np.allclose(strides[1:], 1.05, atol=0.03)
+    delays = [e.detection_delay for e in events if e.kind == HEEL_STRIKE]
+    assert all(0.0 <= d <= 0.03 for d in delays)
+
+
+def test_standing_still_never_opens_a_stance():
+    det = GaitEventDetector(EventConfig())
+    rng = np.random.default_rng(0)
+    for i in range(5000):
+        assert det.update(i * 1e-3, 1e-3, rng.normal(0, 0.05), rng.normal(0, 0.05)) == []
+        assert not det.in_stance
+
+
+def test_implausibly_short_stride_is_rejected():
+    """A second swing+peak 0.3 s after a heel strike is not a heel strike."""
+    det = GaitEventDetector(EventConfig())
+    t = 0.0
+    seq = [(-3.0, 0.1), (1.0, 0.02), (0.2, 0.05), (-3.0, 0.1), (1.0, 0.02), (0.2, 0.05)]
+    events = []
+    for w, dur in seq:
+        for _ in range(int(dur / 1e-3)):
+            events += det.update(t, 1e-3, w, 0.0)
+            t += 1e-3
+    assert [e.kind for e in events] == [HEEL_STRIKE]
