@@ -65,7 +65,8 @@ class ControllerConfig:
             where the polygon reaches back to the trailing foot.
         step_length: [m] d_sl, normal-walking xi_d (ch. 6.4).
         nominal_single_stance: [s] S1 duration when ln(d_sl / xi) has no positive solution.
-        min_time_to_go: [s] smallest t_s - t used in (6.9)/(6.14) (b -> 1 is singular).
+        min_time_to_go: [s] below this t_s - t, (6.9)/(6.14) hold the last command (b -> 1
+            is singular); also the shortest planned duration.
         pendulum_length: [m] L_p of ch. 6.4 (trailing heel to COM).
         height: [m] body height h_h for d_csl.
         toe_off_heel_velocity: [m/s] x_h' of ch. 6.4.
@@ -374,7 +375,9 @@ class HybridRecoveryController:
     def _single_stance_slip(self, t: float, xi: float) -> float:
         """(6.9): ZMP that brings xi to xi_d at t_s under Sigma_s."""
         mem = self._mem
-        to_go = max(mem.step_end_time - t, self.config.min_time_to_go)
+        to_go = mem.step_end_time - t
+        if to_go < self.config.min_time_to_go:
+            return mem.zmp_state  # b -> 1 is singular: hold the last command until touch-down
         b = math.exp(self.params.omega_s * to_go)
         return self._ratio_inv * (
             (mem.xi_desired - b * xi) / (1.0 - b) + self.params.mu * self.params.z_c
@@ -383,6 +386,8 @@ class HybridRecoveryController:
     def _single_stance_nonslip(self, t: float, xi: float) -> float:
         """(6.14): ZMP that brings xi to xi_d at t_s under Sigma_ns."""
         mem = self._mem
-        to_go = max(mem.step_end_time - t, self.config.min_time_to_go)
+        to_go = mem.step_end_time - t
+        if to_go < self.config.min_time_to_go:
+            return mem.zmp_state  # b -> 1 is singular: hold the last command until touch-down
         b = math.exp(self.params.omega_w * to_go)
         return self._ratio_inv * (mem.xi_desired - b * xi) / (1.0 - b)

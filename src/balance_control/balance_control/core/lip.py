@@ -264,6 +264,8 @@ def step_lip(
     if not dt > 0.0:
         raise StateError(f"integration step dt={dt} s must be positive")
     friction = params.mu if mu is None else mu
+    if slipping and state.v_s == 0.0:
+        slipping = False  # a stopped slip sticks (the seed assumes v_s never reverses)
     f_x = -float(np.sign(state.v_s)) * friction * params.total_mass * params.g if slipping else 0.0
 
     def deriv(y: FloatArray) -> FloatArray:

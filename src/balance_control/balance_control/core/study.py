@@ -157,6 +157,7 @@ def run_scenario(params: LipParams, config: ControllerConfig, scenario: Scenario
             old_ankle = state.x_s
             new_ankle = state.x1 + sc.foot_ahead + sc.foot_offset
             state = LipState(state.x1, state.v1, new_ankle, sc.slip_velocity)
+            ctrl.reset()  # x_s relabelled
             trailing = -math.atan2(state.x1 - old_ankle, config.pendulum_length)
             phase = Phase.S3
             events.append((t, "S3"))
@@ -181,6 +182,7 @@ def run_scenario(params: LipParams, config: ControllerConfig, scenario: Scenario
             # compensatory step lands on the capture point: x_s relabelled, double stance
             xi_now = capture_point(state.x1 - state.x_s, state.v1, w)
             state = LipState(state.x1, state.v1, state.x_s + xi_now, 0.0)
+            ctrl.reset()  # x_s relabelled
             phase = Phase.S2
             events.append((t, "S2"))
         slipping = phase.slipping and state.v_s > 0.0

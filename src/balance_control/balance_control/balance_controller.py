@@ -1,0 +1,348 @@
+"""balance_controller: capture-point hybrid balance recovery and ROKAD knee assist (seed ch. 6).
+
+Subscribes (both legs, reliable, depth 100, to lose nothing on replay):
+    /left/slip_state, /right/slip_state        slip_msgs/SlipState (EKF q1, q2, x_s, xdot_s, v_hip)
+    /left/gait_event, /right/gait_event        slip_msgs/GaitEvent (heel strike, toe-off)
+    /left/contact_patch, /right/contact_patch  slip_msgs/ContactPatch (contact, COP -> ZMP)
+Publishes:
+    /balance/recovery_target  slip_msgs/RecoveryTarget, reliable, depth 100, one per control step
+    /rokad/assist_command     slip_msgs/AssistCommand, reliable, depth 100, one per control step
+    /diagnostics              diagnostic_msgs/DiagnosticArray, about 1 Hz (node clock)
+
+A control step runs on every SlipState of the current stance leg (or of any leg while the
+stance leg is unknown or silent), at that message's header.stamp: the algorithm never reads
+the wall clock, so the node works on replay with use_sim_time. The subject profile
+(config/subject.yaml) gives the LIP masses and height; config/balance_controller.yaml the
+gains. Bad input (non-finite state, stale or missing ContactPatch, contradictory phases)
+never stops the node: the ZMP falls back to the model, the assist falls back to disengaged,
+and /diagnostics says why.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from balance_control.core.errors import BalanceControlError
+from balance_control.core.recovery import BalanceRecovery, RecoveryOutput
+from balance_control.params import (
+    PARAMETER_SPECS,
+    ParamSpec,
+    build_recovery_config,
+    validate_parameters,
+)
+from slip_msgs.msg import AssistCommand, ContactPatch, GaitEvent, RecoveryTarget, SlipState
+
+STATE_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100
+)
+SIDES = ("left", "right")
+
+
+def _stamp_s(stamp: Any) -> float:
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+def _descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    desc = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
+    if spec.low is not None and spec.high is not None and isinstance(spec.default, float):
+        desc.floating_point_range = [
+            FloatingPointRange(from_value=spec.low, to_value=spec.high, step=0.0)
+        ]
+    return desc
+
+
+class BalanceController(Node):
+    """Wires SlipState/GaitEvent/ContactPatch into the recovery core and publishes its result."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("balance_controller", **kwargs)
+        for spec in PARAMETER_SPECS:
+            self.declare_parameter(spec.name, spec.default, _descriptor(spec))
+        values = self._values()
+        error = validate_parameters(values)
+        if error is not None:
+            raise BalanceControlError(f"balance_controller parameters: {error}")
+        self._values_now = values
+        self.recovery = BalanceRecovery(build_recovery_config(values))
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._target_pub = self.create_publisher(
+            RecoveryTarget, "/balance/recovery_target", STATE_QOS
+        )
+        self._assist_pub = self.create_publisher(AssistCommand, "/rokad/assist_command", STATE_QOS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._subs = []
+        for side in SIDES:
+            self._subs.append(
+                self.create_subscription(
+                    SlipState, f"/{side}/slip_state", self._slip_cb(side), STATE_QOS
+                )
+            )
+            self._subs.append(
+                self.create_subscription(
+                    GaitEvent, f"/{side}/gait_event", self._event_cb(side), STATE_QOS
+                )
+            )
+            self._subs.append(
+                self.create_subscription(
+                    ContactPatch, f"/{side}/contact_patch", self._contact_cb(side), STATE_QOS
+                )
+            )
+        self._steps = 0
+        self._zmp_fallbacks = 0
+        self._invalid_states = 0
+        self._errors = 0
+        self._contradictions = 0
+        self._last_contradiction = ""
+        self._last_error = ""
+        self._last_output: RecoveryOutput | None = None
+        self._last_step_stamp = math.nan
+        self._step_costs: deque[float] = deque(maxlen=1000)
+        period = float(self.get_parameter("diagnostics_period").value)
+        self._diag_timer = self.create_timer(period, self._publish_diagnostics)
+        self.get_logger().info(
+            f"balance_controller: m1={self.recovery.config.lip.m1:.2f} kg, "
+            f"m2={self.recovery.config.lip.m2:.2f} kg, z_c={self.recovery.config.lip.z_c:.3f} m, "
+            f"ROKAD on the {self.recovery.config.device_side} leg"
+        )
+
+    # -- parameters --------------------------------------------------------------------------
+    def _values(self) -> dict[str, Any]:
+        return {spec.name: self.get_parameter(spec.name).value for spec in PARAMETER_SPECS}
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        values = dict(self._values_now)
+        for p in params:
+            values[p.name] = p.value
+        error = validate_parameters(values)
+        if error is not None:
+            return SetParametersResult(successful=False, reason=error)
+        try:
+            config = build_recovery_config(values)
+        except BalanceControlError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        self._values_now = values
+        self.recovery = BalanceRecovery(config)
+        return SetParametersResult(successful=True)
+
+    # -- inputs ------------------------------------------------------------------------------
+    def _slip_cb(self, side: str) -> Any:
+        def on_slip(msg: SlipState) -> None:
+            stamp = _stamp_s(msg.header.stamp)
+            accepted = self.recovery.on_slip_state(
+                side,
+                stamp,
+                msg.in_stance,
+                msg.slip_detected,
+                _stamp_s(msg.detection_stamp),
+                _stamp_s(msg.heel_strike_stamp),
+                msg.x_s,
+                msg.xdot_s,
+                msg.q1,
+                msg.q2,
+                msg.v_hip,
+            )
+            if not accepted:
+                return
+            last = self._last_output
+            stance = last.decision.stance_side if last is not None else ""
+            silent = not math.isfinite(self._last_step_stamp) or (
+                stamp - self._last_step_stamp > 2.0 * self.recovery.config.phase.stale_after
+            )
+            if side == stance or not stance or silent:
+                self._step(stamp)
+
+        return on_slip
+
+    def _event_cb(self, side: str) -> Any:
+        def on_event(msg: GaitEvent) -> None:
+            self.recovery.on_gait_event(side, _stamp_s(msg.header.stamp), int(msg.event))
+
+        return on_event
+
+    def _contact_cb(self, side: str) -> Any:
+        def on_contact(msg: ContactPatch) -> None:
+            self.recovery.on_contact_patch(
+                side,
+                _stamp_s(msg.header.stamp),
+                bool(msg.in_contact),
+                float(msg.cop.x),
+                float(msg.normal_force),
+            )
+
+        return on_contact
+
+    # -- step --------------------------------------------------------------------------------
+    def _step(self, stamp: float) -> None:
+        t0 = time.perf_counter()
+        try:
+            out = self.recovery.step(stamp)
+        except (BalanceControlError, ValueError, ArithmeticError) as err:
+            self._errors += 1
+            self._last_error = str(err)
+            self.get_logger().warning(
+                f"control step failed, assist disengaged: {err}", throttle_duration_sec=1.0
+            )
+            self._publish_safe(stamp)
+            return
+        self._step_costs.append(time.perf_counter() - t0)
+        self._steps += 1
+        self._last_step_stamp = stamp
+        self._last_output = out
+        if out.zmp_fallback:
+            self._zmp_fallbacks += 1
+        if out.state_invalid:
+            self._invalid_states += 1
+        if out.decision.contradictions:
+            self._contradictions += 1
+            self._last_contradiction = "; ".join(out.decision.contradictions)
+        self._publish(out)
+
+    def _header(self, msg: Any, stamp: float, frame: str) -> None:
+        sec = math.floor(stamp)
+        msg.header.stamp.sec = int(sec)
+        msg.header.stamp.nanosec = min(round((stamp - sec) * 1e9), 999_999_999)
+        msg.header.frame_id = frame
+
+    def _publish_safe(self, stamp: float) -> None:
+        cmd = AssistCommand()
+        self._header(cmd, stamp, "")
+        cmd.side = self.recovery.config.device_side
+        cmd.mode = AssistCommand.MODE_DISENGAGED
+        cmd.assist_phase = AssistCommand.ASSIST_NONE
+        cmd.duration = self.recovery.config.assist.command_duration
+        self._assist_pub.publish(cmd)
+
+    def _publish(self, out: RecoveryOutput) -> None:
+        stance = out.decision.stance_side
+        tgt = RecoveryTarget()
+        self._header(tgt, out.stamp, f"{stance}_stance_heel" if stance else "")
+        tgt.phase = int(out.decision.phase)
+        tgt.stance_side = stance
+        tgt.slip_active = out.decision.slip_active
+        tgt.com_x = out.com_x
+        tgt.com_velocity = out.com_velocity
+        nan = math.nan
+        est, ctl = out.estimate, out.control
+        tgt.x1 = est.x1 if est else nan
+        tgt.x_s = est.x_s if est else nan
+        tgt.xdot_s = est.v_s if est else nan
+        tgt.delta = est.delta if est else nan
+        tgt.capture_point = ctl.xi if ctl else nan
+        tgt.capture_point_desired = ctl.xi_desired if ctl else nan
+        if est is not None and ctl is not None:
+            tgt.zmp = est.zmp if math.isfinite(est.zmp) else est.x_s + ctl.zmp_target
+        else:
+            tgt.zmp = nan
+        tgt.zmp_target = ctl.zmp_target if ctl else nan
+        tgt.zmp_limit = ctl.zmp_limit if ctl else nan
+        tgt.omega = ctl.omega if ctl else nan
+        tgt.slip_duration_predicted = out.slip_duration_predicted
+        tgt.step_time = out.step_time
+        tgt.step_length_desired = out.step_length_desired
+        tgt.compensatory_step_required = bool(ctl.step_required) if ctl else False
+        self._target_pub.publish(tgt)
+        a = out.assist
+        cmd = AssistCommand()
+        self._header(cmd, out.stamp, "")
+        cmd.side = self.recovery.config.device_side
+        cmd.mode = int(a.mode)
+        cmd.assist_phase = int(a.assist_phase)
+        cmd.knee_angle_target = a.knee_angle_target
+        cmd.knee_velocity_target = a.knee_velocity_target
+        cmd.stiffness = a.stiffness
+        cmd.damping = a.damping
+        cmd.feedforward_torque = a.feedforward_torque
+        cmd.torque_limit = a.torque_limit
+        cmd.duration = a.duration
+        self._assist_pub.publish(cmd)
+
+    # -- diagnostics -------------------------------------------------------------------------
+    def _publish_diagnostics(self) -> None:
+        st = DiagnosticStatus()
+        st.name = "balance_controller: recovery"
+        st.hardware_id = "balance_control"
+        out = self._last_output
+        level, message = DiagnosticStatus.OK, "running"
+        if self._steps == 0:
+            level, message = DiagnosticStatus.WARN, "no SlipState received yet"
+        elif out is not None and out.state_invalid:
+            level, message = (
+                DiagnosticStatus.WARN,
+                "LIP state not finite: ZMP at the ankle, assist off",
+            )
+        elif out is not None and out.zmp_fallback:
+            level, message = DiagnosticStatus.WARN, "no ContactPatch for the stance leg: model ZMP"
+        if out is not None and out.decision.contradictions:
+            level, message = (
+                DiagnosticStatus.WARN,
+                "contradictory phase inputs: " + "; ".join(out.decision.contradictions),
+            )
+        if self._errors and self._last_error:
+            level = (
+                DiagnosticStatus.ERROR if level == DiagnosticStatus.ERROR else DiagnosticStatus.WARN
+            )
+        st.level = level
+        st.message = message
+        costs = sorted(self._step_costs)
+        median_us = 1e6 * costs[len(costs) // 2] if costs else nan_value()
+        values = {
+            "phase": str(int(out.decision.phase)) if out else "none",
+            "stance_side": out.decision.stance_side if out else "",
+            "slip_active": str(out.decision.slip_active) if out else "False",
+            "steps": str(self._steps),
+            "zmp_fallback_steps": str(self._zmp_fallbacks),
+            "invalid_state_steps": str(self._invalid_states),
+            "contradictory_steps": str(self._contradictions),
+            "last_contradiction": self._last_contradiction,
+            "rejected_inputs": str(self.recovery.rejected_inputs),
+            "step_errors": str(self._errors),
+            "last_error": self._last_error,
+            "median_step_cost_us": f"{median_us:.1f}",
+        }
+        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [st]
+        self._diag_pub.publish(arr)
+
+
+def nan_value() -> float:
+    """NaN (named for readability in f-strings)."""
+    return math.nan
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the balance_controller node."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = BalanceController()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except BalanceControlError as err:
+        print(f"balance_controller: configuration error: {err}", flush=True)
+        raise SystemExit(2) from err
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
