@@ -6,12 +6,9 @@ import math
 
 import pytest
 from balance_control.core.assist import (
-    DEVICE_MAX_TORQUE,
-    KNEE_MAX_ANGLE,
     AssistConfig,
     AssistMode,
     AssistPhase,
-    KneeAssist,
     KneeAssistPlanner,
 )
 from balance_control.core.controller import Phase
@@ -21,22 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 
-def assert_within_limits(cmd: KneeAssist, cfg: AssistConfig) -> None:
-    values = [cmd.knee_angle_target, cmd.knee_velocity_target, cmd.stiffness, cmd.damping,
-              cmd.feedforward_torque, cmd.torque_limit, cmd.duration]
-    assert all(math.isfinite(v) for v in values)
-    assert cmd.mode in (AssistMode.DISENGAGED, AssistMode.IMPEDANCE)
-    assert 0.0 <= cmd.torque_limit <= DEVICE_MAX_TORQUE
-    assert abs(cmd.feedforward_torque) <= cmd.torque_limit
-    assert 0.0 <= cmd.knee_angle_target <= KNEE_MAX_ANGLE
-    assert cmd.stiffness >= 0.0 and cmd.damping >= 0.0
-    assert 0.0 < cmd.duration <= cfg.command_duration
-    if cmd.mode == AssistMode.DISENGAGED:
-        assert cmd.feedforward_torque == 0.0 and cmd.stiffness == 0.0
-        assert cmd.assist_phase == AssistPhase.NONE
-
-
-def test_assist_sequence_primary_then_secondary() -> None:
+def test_assist_sequence_primary_then_secondary(assert_within_limits) -> None:
     cfg = AssistConfig(body_mass=75.0)
     planner = KneeAssistPlanner(cfg)
     hs, det = 10.0, 10.15
@@ -72,12 +54,18 @@ def test_torque_scaled_by_mass_capped_at_90() -> None:
 @settings(max_examples=300, deadline=None)
 @given(
     mass=st.floats(20.0, 250.0),
-    steps=st.lists(st.tuples(st.floats(-1.0, 2.0) | st.just(math.nan), st.booleans(),
-                             st.floats(-1.0, 2.0) | st.just(math.nan),
-                             st.floats(-4.0, 4.0) | st.just(math.nan) | st.just(math.inf)),
-                   min_size=1, max_size=20),
+    steps=st.lists(
+        st.tuples(
+            st.floats(-1.0, 2.0) | st.just(math.nan),
+            st.booleans(),
+            st.floats(-1.0, 2.0) | st.just(math.nan),
+            st.floats(-4.0, 4.0) | st.just(math.nan) | st.just(math.inf),
+        ),
+        min_size=1,
+        max_size=20,
+    ),
 )
-def test_assist_never_outside_limits(mass, steps) -> None:
+def test_assist_never_outside_limits(assert_within_limits, mass, steps) -> None:
     cfg = AssistConfig(body_mass=mass)
     planner = KneeAssistPlanner(cfg)
     for t, slip, det, knee in steps:
@@ -86,7 +74,13 @@ def test_assist_never_outside_limits(mass, steps) -> None:
 
 def _slip(tr, side, t, in_stance=True, detected=False, v=0.0, hs=math.nan):
     o = tr.sides[side]
-    o.slip_stamp, o.in_stance, o.slip_detected, o.xdot_s, o.heel_strike = t, in_stance, detected, v, hs
+    o.slip_stamp, o.in_stance, o.slip_detected, o.xdot_s, o.heel_strike = (
+        t,
+        in_stance,
+        detected,
+        v,
+        hs,
+    )
 
 
 def _contact(tr, side, t, c):
@@ -98,36 +92,50 @@ def test_phase_sequence_s1_s3_s4_s2_s1() -> None:
     tr = PhaseTracker()
     seq = []
     # normal single stance on the left
-    _slip(tr, "left", 0.40, hs=0.0); _contact(tr, "left", 0.40, True); _contact(tr, "right", 0.40, False)
+    _slip(tr, "left", 0.40, hs=0.0)
+    _contact(tr, "left", 0.40, True)
+    _contact(tr, "right", 0.40, False)
     seq.append(tr.update(0.40).phase)
     # right heel strike on the slippery floor at 0.51, left still down (first sub-phase)
-    _slip(tr, "right", 0.55, detected=True, v=0.5, hs=0.51); _contact(tr, "right", 0.55, True)
-    _slip(tr, "left", 0.55, hs=0.0); _contact(tr, "left", 0.55, True)
+    _slip(tr, "right", 0.55, detected=True, v=0.5, hs=0.51)
+    _contact(tr, "right", 0.55, True)
+    _slip(tr, "left", 0.55, hs=0.0)
+    _contact(tr, "left", 0.55, True)
     d = tr.update(0.55)
     seq.append(d.phase)
     assert d.stance_side == "right" and d.slip_active and d.slipping_side == "right"
     # left toe-off
-    _slip(tr, "right", 0.6, detected=True, v=0.8, hs=0.51); _contact(tr, "right", 0.6, True)
-    _slip(tr, "left", 0.6, in_stance=False); _contact(tr, "left", 0.6, False)
+    _slip(tr, "right", 0.6, detected=True, v=0.8, hs=0.51)
+    _contact(tr, "right", 0.6, True)
+    _slip(tr, "left", 0.6, in_stance=False)
+    _contact(tr, "left", 0.6, False)
     seq.append(tr.update(0.6).phase)
     # compensatory step lands at 0.77 while the right foot still slides
-    _slip(tr, "right", 0.8, detected=True, v=0.6, hs=0.51); _contact(tr, "right", 0.8, True)
-    _slip(tr, "left", 0.8, hs=0.77); _contact(tr, "left", 0.8, True)
+    _slip(tr, "right", 0.8, detected=True, v=0.6, hs=0.51)
+    _contact(tr, "right", 0.8, True)
+    _slip(tr, "left", 0.8, hs=0.77)
+    _contact(tr, "left", 0.8, True)
     d = tr.update(0.8)
     seq.append(d.phase)
     assert d.stance_side == "right"  # x_s stays the slipping foot
     # slip stops at 0.97
-    _slip(tr, "right", 1.0, detected=True, v=0.0, hs=0.51); _contact(tr, "right", 1.0, True)
-    _slip(tr, "left", 1.0, hs=0.77); _contact(tr, "left", 1.0, True)
+    _slip(tr, "right", 1.0, detected=True, v=0.0, hs=0.51)
+    _contact(tr, "right", 1.0, True)
+    _slip(tr, "left", 1.0, hs=0.77)
+    _contact(tr, "left", 1.0, True)
     seq.append(tr.update(1.0).phase)
     # left lifts for the compensatory step
-    _slip(tr, "right", 1.25, detected=True, v=0.0, hs=0.51); _contact(tr, "right", 1.25, True)
-    _slip(tr, "left", 1.25, in_stance=False); _contact(tr, "left", 1.25, False)
+    _slip(tr, "right", 1.25, detected=True, v=0.0, hs=0.51)
+    _contact(tr, "right", 1.25, True)
+    _slip(tr, "left", 1.25, in_stance=False)
+    _contact(tr, "left", 1.25, False)
     seq.append(tr.update(1.25).phase)
     assert seq == [Phase.S1, Phase.S3, Phase.S3, Phase.S4, Phase.S2, Phase.S1]
     # left touches down: recovery over, new stance leg
-    _slip(tr, "left", 1.4, hs=1.39); _contact(tr, "left", 1.4, True)
-    _slip(tr, "right", 1.4, detected=False, v=0.0, hs=0.51); _contact(tr, "right", 1.4, True)
+    _slip(tr, "left", 1.4, hs=1.39)
+    _contact(tr, "left", 1.4, True)
+    _slip(tr, "right", 1.4, detected=False, v=0.0, hs=0.51)
+    _contact(tr, "right", 1.4, True)
     d = tr.update(1.4)
     assert not d.slip_active and d.stance_side == "left" and d.phase == Phase.S2
 
@@ -137,7 +145,8 @@ def test_contradictory_inputs_are_reported_and_safe() -> None:
     # slip flagged on a leg that is not in stance and has no contact
     _slip(tr, "right", 1.0, in_stance=False, detected=True, v=1.0, hs=0.9)
     _contact(tr, "right", 1.0, False)
-    _slip(tr, "left", 1.0, hs=0.5); _contact(tr, "left", 1.0, True)
+    _slip(tr, "left", 1.0, hs=0.5)
+    _contact(tr, "left", 1.0, True)
     d = tr.update(1.0)
     assert not d.slip_active and d.phase == Phase.S1 and d.contradictions
     # stale inputs only: unknown phase

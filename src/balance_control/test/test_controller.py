@@ -97,8 +97,9 @@ def test_612_lqr_stabilizes(subject_lip: LipParams) -> None:
     assert np.linalg.matrix_rank(s_ctrb) == 2  # (A_r, B_r) controllable
     eig = np.linalg.eigvals(a - b @ k.reshape(1, 2))
     assert np.all(eig.real < 0.0)
-    # ARE residual with the returned gain: K = R^-1 B^T S  =>  S solves A^T S + S A - S B R^-1 B^T S + Q = 0
+    # ARE residual: S solves A^T S + S A - S B R^-1 B^T S + Q = 0 (K = R^-1 B^T S)
     from scipy.linalg import solve_continuous_are
+
     S = solve_continuous_are(a, b, np.diag(cfg.lqr_q), np.array([[cfg.lqr_r]]))
     res = a.T @ S + S @ a - S @ b @ b.T @ S / cfg.lqr_r + np.diag(cfg.lqr_q)
     assert np.abs(res).max() < 1e-6 * np.abs(S).max()

@@ -21,8 +21,15 @@ from scipy.integrate import solve_ivp
 
 
 @settings(max_examples=60, deadline=None)
-@given(m1=st.floats(20.0, 150.0), m2=st.floats(3.0, 30.0), z_c=st.floats(0.5, 1.5),
-       x1=st.floats(-1, 1), xs=st.floats(-1, 1), u=st.floats(-1, 1), fx=st.floats(-100, 100))
+@given(
+    m1=st.floats(20.0, 150.0),
+    m2=st.floats(3.0, 30.0),
+    z_c=st.floats(0.5, 1.5),
+    x1=st.floats(-1, 1),
+    xs=st.floats(-1, 1),
+    u=st.floats(-1, 1),
+    fx=st.floats(-100, 100),
+)
 def test_accelerations_solve_angular_and_linear_momentum(m1, m2, z_c, x1, xs, u, fx) -> None:
     """(6.2) equals the solution of the momentum balances of the point masses (independent)."""
     g = 9.81
@@ -37,10 +44,12 @@ def test_accelerations_solve_angular_and_linear_momentum(m1, m2, z_c, x1, xs, u,
     w1 = m1 * (z_c - zc_com)
     w2 = m2 * (0.0 - zc_com)
     # x_i'' - x_c'' expressed with the unknowns
-    A = np.array([
-        [m1, m2],
-        [w1 * (1 - m1 / M) - w2 * m1 / M, -w1 * m2 / M + w2 * (1 - m2 / M)],
-    ])
+    A = np.array(
+        [
+            [m1, m2],
+            [w1 * (1 - m1 / M) - w2 * m1 / M, -w1 * m2 / M + w2 * (1 - m2 / M)],
+        ]
+    )
     b = np.array([fx, -zc_com * fx - (u - xc) * M * g])
     ref = np.linalg.solve(A, b)
     # sign of the angular momentum convention: L_y = z p_x - x p_z
@@ -59,8 +68,12 @@ def test_subject_derivation(subject_lip: LipParams) -> None:
     assert subject_lip.m1 == pytest.approx(75.0 - 12.075)
     # HAT at hip + 0.1885, other limb straight below the hip (computed by hand)
     hip = 0.0683 + 0.4305 + 0.429
-    z = (50.85 * (hip + 0.1885) + 7.5 * (hip - 0.1857) + 3.4875 * (hip - 0.429 - 0.1864)
-         + 1.0875 * 0.0683 / 2) / 62.925
+    z = (
+        50.85 * (hip + 0.1885)
+        + 7.5 * (hip - 0.1857)
+        + 3.4875 * (hip - 0.429 - 0.1864)
+        + 1.0875 * 0.0683 / 2
+    ) / 62.925
     assert subject_lip.z_c == pytest.approx(z)
     assert subject_lip.omega_w == pytest.approx(math.sqrt(9.81 / z))
     assert subject_lip.omega_s == pytest.approx(math.sqrt(75.0 / 12.075 * 9.81 / z))
@@ -71,13 +84,18 @@ def _simulate(p: LipParams, y0: list[float], u: float, slipping: bool, t_end: fl
         fx = -math.copysign(p.mu * p.total_mass * p.g, y[3]) if slipping else 0.0
         a1, a_s = accelerations(p, y[0], y[2], u, fx, slipping)
         return [y[1], a1, y[3] if slipping else 0.0, a_s]
+
     sol = solve_ivp(f, (0.0, t_end), y0, rtol=1e-10, atol=1e-12)
     return sol.y[:, -1]
 
 
 @settings(max_examples=25, deadline=None)
-@given(delta=st.floats(-0.3, 0.3), v=st.floats(0.2, 1.5), ur=st.floats(-0.15, 0.15),
-       dt=st.floats(0.05, 0.5))
+@given(
+    delta=st.floats(-0.3, 0.3),
+    v=st.floats(0.2, 1.5),
+    ur=st.floats(-0.15, 0.15),
+    dt=st.floats(0.05, 0.5),
+)
 def test_sigma_ns_solution_613(subject_lip, delta, v, ur, dt) -> None:
     """CP of the (6.2) non-slip motion follows the closed form (6.13) of Sigma_ns (6.5)."""
     p = subject_lip
@@ -90,18 +108,25 @@ def test_sigma_ns_solution_613(subject_lip, delta, v, ur, dt) -> None:
 
 
 @settings(max_examples=25, deadline=None)
-@given(delta=st.floats(-0.4, 0.1), v1=st.floats(0.5, 1.5), vs=st.floats(0.3, 1.0),
-       ur=st.floats(-0.15, 0.15), dt=st.floats(0.02, 0.15))
+@given(
+    delta=st.floats(-0.4, 0.1),
+    v1=st.floats(0.5, 1.5),
+    vs=st.floats(0.3, 1.0),
+    ur=st.floats(-0.15, 0.15),
+    dt=st.floats(0.02, 0.15),
+)
 def test_sigma_s_solution_68(subject_lip, delta, v1, vs, ur, dt) -> None:
-    """CP (omega_s) of the slipping (6.2) motion follows (6.8); the COM decelerates at mu g (6.7)."""
+    """CP (omega_s) of the slipping (6.2) motion follows (6.8); COM decelerates at mu g (6.7)."""
     p = subject_lip
     w = p.omega_s
     xi0 = capture_point(delta, v1 - vs, w)
+
     # u moves with the foot: u - x_s = ur constant, so integrate with u as a function of x_s
     def f(_t: float, y: np.ndarray) -> list[float]:
         fx = -p.mu * p.total_mass * p.g
         a1, a_s = accelerations(p, y[0], y[2], y[2] + ur, fx, True)
         return [y[1], a1, y[3], a_s]
+
     sol = solve_ivp(f, (0.0, dt), [delta, v1, 0.0, vs], rtol=1e-10, atol=1e-12)
     y = sol.y[:, -1]
     if y[3] <= 0.0:
@@ -117,8 +142,9 @@ def test_sigma_s_solution_68(subject_lip, delta, v1, vs, ur, dt) -> None:
 
 def test_simulate_zmp_profile_stops_slip_without_reversal(subject_lip) -> None:
     t = np.arange(0.0, 1.0, 0.001)
-    out = simulate_zmp_profile(subject_lip, LipState(0.0, 0.0, 0.0, 0.2), t,
-                               np.zeros_like(t), np.ones_like(t, dtype=bool))
+    out = simulate_zmp_profile(
+        subject_lip, LipState(0.0, 0.0, 0.0, 0.2), t, np.zeros_like(t), np.ones_like(t, dtype=bool)
+    )
     # no ZMP offset, body above the foot: friction stops the slip, which never reverses
     assert np.all(out[:, 3] >= 0.0)
     assert out[-1, 3] == 0.0
@@ -132,5 +158,10 @@ def test_bad_inputs() -> None:
     with pytest.raises(StateError):
         step_lip(LipParams(60.0, 10.0, 1.0), LipState(0, 0, 0, 0), 0.0, False, 0.0)
     with pytest.raises(StateError):
-        simulate_zmp_profile(LipParams(60.0, 10.0, 1.0), LipState(math.nan, 0, 0, 0),
-                             np.array([0.0, 0.1]), np.zeros(2), np.zeros(2, dtype=bool))
+        simulate_zmp_profile(
+            LipParams(60.0, 10.0, 1.0),
+            LipState(math.nan, 0, 0, 0),
+            np.array([0.0, 0.1]),
+            np.zeros(2),
+            np.zeros(2, dtype=bool),
+        )

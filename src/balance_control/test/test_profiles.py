@@ -31,28 +31,38 @@ def test_compensatory_step_length_law() -> None:
 
 
 @settings(max_examples=40, deadline=None)
-@given(theta=st.floats(-0.8, -0.02), v=st.floats(0.2, 2.0), lp=st.floats(0.7, 1.2),
-       w=st.floats(3.0, 10.0))
+@given(
+    theta=st.floats(-0.8, -0.02),
+    v=st.floats(0.2, 2.0),
+    lp=st.floats(0.7, 1.2),
+    w=st.floats(3.0, 10.0),
+)
 def test_back_swing_ends_where_the_angular_rate_vanishes(theta, v, lp, w) -> None:
     dt1, theta_f = back_swing_duration(theta, v, lp, w)
     assert 0.0 < dt1 < math.pi / (2 * w) + 1e-12
-    sol = solve_ivp(lambda _t, y: [y[1], -w * w * y[0]], (0, dt1), [theta, -v / lp],
-                    rtol=1e-11, atol=1e-13)
+    sol = solve_ivp(
+        lambda _t, y: [y[1], -w * w * y[0]], (0, dt1), [theta, -v / lp], rtol=1e-11, atol=1e-13
+    )
     assert sol.y[1, -1] == pytest.approx(0.0, abs=1e-7)
     assert sol.y[0, -1] == pytest.approx(theta_f, abs=1e-8)
     assert theta_f < theta  # the trailing leg swings further back first
 
 
 @settings(max_examples=40, deadline=None)
-@given(theta=st.floats(-0.6, -0.05), xh=st.floats(1.0, 5.0), d=st.floats(0.05, 0.5),
-       lp=st.floats(0.8, 1.2))
+@given(
+    theta=st.floats(-0.6, -0.05),
+    xh=st.floats(1.0, 5.0),
+    d=st.floats(0.05, 0.5),
+    lp=st.floats(0.8, 1.2),
+)
 def test_swing_reaches_the_step_target(theta, xh, d, lp) -> None:
     dt2, ok = swing_duration(theta, xh, d, lp)
     if not ok:
         return
     wp = math.sqrt(9.81 / lp)
-    sol = solve_ivp(lambda _t, y: [y[1], -wp * wp * y[0]], (0, dt2), [theta, xh / lp],
-                    rtol=1e-11, atol=1e-13)
+    sol = solve_ivp(
+        lambda _t, y: [y[1], -wp * wp * y[0]], (0, dt2), [theta, xh / lp], rtol=1e-11, atol=1e-13
+    )
     assert sol.y[0, -1] == pytest.approx(theta + d / lp, abs=1e-7)
     # first crossing: the swing is still moving forward
     assert sol.y[1, -1] > 0.0

@@ -58,4 +58,4 @@ def test_fig68d_long_double_slip_is_stable(results) -> None:
     s4 = r.phase == Phase.S4
     tail = r.xi[s4][-300:]
     assert np.all(np.abs(tail - (-cfg.k2 / (cfg.k1 - 1.0))) < 0.01)  # xi settles near zero
-    assert np.all(np.abs(r.x1[s4][-300:] - r.x_s[s4][-300:]) < 0.2)   # x_s stays under the COM
+    assert np.all(np.abs(r.x1[s4][-300:] - r.x_s[s4][-300:]) < 0.2)  # x_s stays under the COM

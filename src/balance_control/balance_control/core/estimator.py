@@ -57,7 +57,12 @@ class LipEstimate:
 
 
 def hip_offset(q1: float, q2: float, geometry: LimbGeometry) -> float:
-    """Horizontal hip position relative to the heel, L1 sin q1 + L2 sin q2 [m] ((5.10))."""
+    """Horizontal hip position relative to the heel, L1 sin q1 + L2 sin q2 [m] ((5.10)).
+
+    NaN when an angle is not finite.
+    """
+    if not (math.isfinite(q1) and math.isfinite(q2)):
+        return math.nan
     return geometry.shank * math.sin(q1) + geometry.thigh * math.sin(q2)
 
 

@@ -1,0 +1,205 @@
+"""Recovery pipeline (estimator + phases + controller + assist) and node parameters."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+from balance_control.core.assist import AssistMode, AssistPhase
+from balance_control.core.controller import Phase
+from balance_control.core.estimator import LimbGeometry, estimate_lip_state, knee_flexion
+from balance_control.core.recovery import BalanceRecovery
+from balance_control.params import (
+    PARAMETER_SPECS,
+    build_recovery_config,
+    default_values,
+    validate_parameters,
+)
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+def make() -> BalanceRecovery:
+    return BalanceRecovery(build_recovery_config(default_values()))
+
+
+def test_estimator_geometry() -> None:
+    g = LimbGeometry(shank=0.5, thigh=0.43, heel_to_ankle=0.05)
+    # leg inclined forward of the hip at heel strike: q1 = q2 = -0.3 rad -> hip behind the heel
+    est = estimate_lip_state(0.02, 0.4, -0.3, -0.3, 1.2, g, cop_x=0.03)
+    assert est.x1 == pytest.approx(0.02 + 0.93 * math.sin(-0.3))
+    assert est.x_s == pytest.approx(0.07)
+    assert est.delta_dot == pytest.approx(0.8)
+    assert est.zmp == pytest.approx(0.05) and est.zmp_source == "contact_patch_stance_only"
+    assert knee_flexion(0.2, -0.1) == pytest.approx(0.3)
+    assert estimate_lip_state(0.0, 0.0, math.nan, 0.0, 1.0, g).valid is False
+
+
+def feed(
+    rec: BalanceRecovery,
+    t: float,
+    side: str,
+    *,
+    stance=True,
+    slip=False,
+    v=0.0,
+    hs=0.0,
+    det=0.0,
+    q1=-0.2,
+    q2=-0.1,
+    contact: bool | None = True,
+    cop=0.05,
+) -> None:
+    rec.on_slip_state(side, t, stance, slip, det, hs, 0.1 * v, v, q1, q2, 1.2)
+    if contact is not None:
+        rec.on_contact_patch(side, t, contact, cop, 400.0)
+
+
+def test_slip_on_device_leg_engages_assist_then_ends(assert_within_limits) -> None:
+    rec = make()
+    t = 1.0
+    modes = []
+    while t < 1.8:
+        slipping = 1.15 <= t < 1.45
+        feed(
+            rec,
+            t,
+            "right",
+            slip=slipping,
+            v=0.6 if slipping else 0.0,
+            hs=1.0,
+            det=1.15 if t >= 1.15 else 0.0,
+            q1=0.1,
+            q2=-0.2,
+        )
+        feed(rec, t, "left", stance=t < 1.1, contact=t < 1.1, hs=0.5)
+        out = rec.step(t)
+        assert_within_limits(out.assist, rec.config.assist)
+        modes.append((round(t, 3), out.decision.phase, out.assist.assist_phase))
+        t += 0.005
+    phases = {p for _, p, _ in modes}
+    assert Phase.S3 in phases
+    prim = [m for m in modes if m[2] == AssistPhase.PRIMARY_FLEXION]
+    sec = [m for m in modes if m[2] == AssistPhase.SECONDARY_EXTENSION]
+    assert prim and sec and prim[0][0] >= 1.15 and sec[0][0] >= 1.0 + 0.24 - 1e-9
+    assert all(m[2] == AssistPhase.NONE for m in modes if m[0] >= 1.46)  # slip over
+    assert all(m[2] == AssistPhase.NONE for m in modes if m[0] < 1.15)  # normal walking
+
+
+def test_slip_on_the_other_leg_gives_no_assist() -> None:
+    rec = make()
+    for i in range(50):
+        t = 1.0 + 0.005 * i
+        feed(rec, t, "left", slip=True, v=0.6, hs=1.0, det=1.0)
+        feed(rec, t, "right", stance=False, contact=False)
+        out = rec.step(t)
+        assert out.decision.slip_active and out.assist.mode == AssistMode.DISENGAGED
+
+
+def test_missing_contact_patch_falls_back_to_model_zmp() -> None:
+    rec = make()
+    for i in range(20):
+        t = 2.0 + 0.01 * i
+        feed(rec, t, "right", contact=None, hs=2.0)
+        out = rec.step(t)
+    assert out.zmp_fallback and out.control is not None
+    assert math.isnan(out.estimate.zmp) if out.estimate else False
+
+
+def test_out_of_order_inputs_rejected() -> None:
+    rec = make()
+    feed(rec, 1.0, "right")
+    assert not rec.on_slip_state("right", 0.9, True, False, 0, 0, 0, 0, 0, 0, 1.0)
+    assert not rec.on_slip_state("right", 1.0, True, False, 0, 0, 0, 0, 0, 0, 1.0)
+    assert rec.rejected_inputs == 2
+
+
+bad = st.floats(-5, 5) | st.just(math.nan) | st.just(math.inf) | st.just(-math.inf)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.sampled_from(["left", "right"]),
+            st.booleans(),
+            st.booleans(),
+            bad,
+            bad,
+            bad,
+            bad,
+            st.booleans() | st.none(),
+            bad,
+            st.floats(0.0, 0.05),
+        ),
+        min_size=1,
+        max_size=30,
+    )
+)
+def test_bad_input_never_crashes_nor_leaves_limits(assert_within_limits, samples) -> None:
+    rec = make()
+    t = 10.0
+    for side, stance, slip, v, q1, q2, vhip, contact, cop, dt in samples:
+        t += dt
+        rec.on_slip_state(side, t, stance, slip, t - 0.1, t - 0.2, v, v, q1, q2, vhip)
+        if contact is not None:
+            rec.on_contact_patch(side, t, contact, cop, 300.0)
+        rec.on_gait_event(side, t, 1 if stance else 3)
+        out = rec.step(t)
+        assert_within_limits(out.assist, rec.config.assist)
+        if out.control is not None:
+            lower, upper = rec.controller.zmp_bounds_for(out.control.phase)
+            assert lower <= out.control.zmp_target <= upper
+        if out.state_invalid:
+            assert out.assist.mode == AssistMode.DISENGAGED or math.isfinite(
+                out.assist.feedforward_torque
+            )
+
+
+def _walk(tree, prefix, flat):
+    for k, v in tree.items():
+        if isinstance(v, dict):
+            _walk(v, f"{prefix}{k}.", flat)
+        else:
+            flat[prefix + k] = v
+
+
+def test_defaults_and_config_file_are_valid() -> None:
+    values = default_values()
+    assert validate_parameters(values) is None
+    cfg = build_recovery_config(values)
+    assert cfg.lip.m2 == pytest.approx(12.075)
+    assert cfg.assist.peak_torque == pytest.approx(67.5)
+    names = {s.name for s in PARAMETER_SPECS}
+    for path in (ROOT / "config" / "balance_controller.yaml", ROOT / "config" / "subject.yaml"):
+        doc = yaml.safe_load(path.read_text())
+        params = next(iter(doc.values()))["ros__parameters"]
+        flat: dict[str, object] = {}
+        _walk(params, "", flat)
+        if path.name == "balance_controller.yaml":
+            assert set(flat) <= names, set(flat) - names
+        merged = dict(values)
+        merged.update({k: v for k, v in flat.items() if k in names})
+        assert validate_parameters(merged) is None
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "match"),
+    [
+        ("control.k1", 0.95, "control.k1"),
+        ("control.k1", 1.0, "k1"),
+        ("assist.torque_limit", 120.0, "torque_limit"),
+        ("assist.device_side", "middle", "device_side"),
+        ("lip.mu", math.nan, "finite"),
+        ("subject.mass", 10.0, "subject.mass"),
+    ],
+)
+def test_validation_messages(name, value, match) -> None:
+    values = default_values()
+    values[name] = value
+    error = validate_parameters(values)
+    assert error is not None and match in error
