@@ -1,0 +1,652 @@
+"""``slip_bag``: info, record and play ROS 2 MCAP bags (rosbag2-compatible) without ``ros2 bag``.
+
+Usage::
+
+    slip_bag info BAG
+    slip_bag record -o OUT.mcap (--all | TOPIC ...) [--duration S]
+    slip_bag play BAG [--rate R] [--loop] [--start-offset S] [--topics T ...] [--clock [HZ]]
+                      [--fast] [--wait-for-subscribers N | --wait-for TOPIC=N ...]
+
+ROS arguments go after ``--ros-args`` as for any node (``--ros-args -p use_sim_time:=true``).
+
+QoS (documented contract):
+
+* ``play`` publishes every topic with **reliable, volatile, keep-last depth 1000** by default
+  (``--keep-all`` for keep-all history, ``--qos sensor-data`` for best-effort depth 5 like a
+  raw sensor driver). In ``--fast`` mode it waits, every ``--fast-window`` messages (default
+  200) of a topic, until the subscribers have acknowledged everything sent on it
+  (``Publisher.wait_for_all_acked``), so the writer history never overwrites unacknowledged
+  samples: a reliable subscriber with keep-all history, or one that keeps up, loses nothing.
+  /clock is published with the same QoS.
+* ``record`` subscribes with **reliable, keep-all** history (best-effort if any publisher of
+  the topic only offers best-effort, transient-local if all publishers offer it, as rosbag2
+  adapts its request), takes the serialized bytes (``raw=True``) and writes them unchanged.
+
+Timing: ``play`` publishes from a dedicated thread (the main thread) that sleeps until each
+message is due (``log_time`` scaled by ``--rate``), while a MultiThreadedExecutor spins the
+node in the background; ``record`` spins a MultiThreadedExecutor whose subscription callbacks
+share one mutually exclusive group (so writes keep arrival order). Both stop cleanly on
+SIGINT/SIGTERM; ``record`` then closes the file (summary written) and prints what it wrote. A
+``record`` that is killed outright still leaves a readable file: chunks are flushed to disk
+every ``--flush-period`` seconds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import re
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+from slip_bringup.bag_io import BagReader, BagWriter, message_class
+from slip_bringup.core.bag_errors import BagError
+from slip_bringup.core.playback import (
+    NS_PER_S,
+    PlaybackTimeline,
+    Progress,
+    format_info,
+    lateness_summary,
+    missing_subscribers,
+    parse_wait_for,
+    record_topic_wanted,
+    validate_clock_hz,
+    validate_rate,
+    wanted_subscribers,
+)
+from slip_bringup.core.qos import QosProfile
+
+PLAY_DEPTH = 1000
+
+
+def _log(msg: str) -> None:
+    print(f"[slip_bag] {msg}", file=sys.stderr, flush=True)
+
+
+class _StopFlag:
+    """Set by SIGINT/SIGTERM; the main loops poll it."""
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+        self.signal_name = ""
+
+    def install(self) -> None:
+        def handler(signum: int, _frame: FrameType | None) -> None:
+            self.signal_name = signal.Signals(signum).name
+            self.event.set()
+
+        signal.signal(signal.SIGINT, handler)
+        signal.signal(signal.SIGTERM, handler)
+
+
+def _init_rclpy(ros_args: list[str]) -> Any:
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    context = rclpy.context.Context()
+    rclpy.init(args=ros_args, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    return context
+
+
+# ---------------------------------------------------------------------------------------------
+# info
+# ---------------------------------------------------------------------------------------------
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    """``slip_bag info``: topics, types, counts, duration, rates, metadata, damage."""
+    try:
+        reader = BagReader(args.bag)
+    except (BagError, OSError) as err:
+        _log(f"error: {err}")
+        return 2
+    per_topic: dict[str, tuple[int, int, int]] | None = None
+    if not args.summary_only:
+        progress = Progress("info (reading every chunk)", reader.message_count,
+                            enabled=not args.quiet)
+        per_topic = {}
+        for n, m in enumerate(reader.raw.iter_raw(), start=1):
+            c = per_topic.get(m.topic)
+            per_topic[m.topic] = (
+                (1, m.log_time_ns, m.log_time_ns)
+                if c is None
+                else (c[0] + 1, min(c[1], m.log_time_ns), max(c[2], m.log_time_ns))
+            )
+            if n % 5000 == 0:
+                progress.update(n)
+    print(
+        format_info(
+            str(reader.path),
+            reader.path.stat().st_size,
+            reader.header,
+            reader.topics(),
+            per_topic,
+            reader.start_ns,
+            reader.end_ns,
+            reader.metadata(),
+            reader.damage,
+            reader.raw.indexed,
+        )
+    )
+    return 1 if reader.damage else 0
+
+
+# ---------------------------------------------------------------------------------------------
+# record
+# ---------------------------------------------------------------------------------------------
+
+
+def _qos_from_endpoint(profile: Any) -> QosProfile:
+    def dur(d: Any) -> tuple[int, int]:
+        ns = int(d.nanoseconds)
+        return ns // NS_PER_S, ns % NS_PER_S
+
+    return QosProfile(
+        history=profile.history.name.lower(),
+        depth=int(profile.depth),
+        reliability=profile.reliability.name.lower(),
+        durability=profile.durability.name.lower(),
+        deadline=dur(profile.deadline),
+        lifespan=dur(profile.lifespan),
+        liveliness=profile.liveliness.name.lower(),
+        liveliness_lease_duration=dur(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
+    )
+
+
+def _make_recorder(
+    writer: BagWriter,
+    explicit: list[str] | None,
+    exclude: re.Pattern[str] | None,
+    include_hidden: bool,
+    context: Any,
+    flush_period_s: float,
+) -> Any:
+    from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+    from rclpy.node import Node
+    from rclpy.qos import (
+        DurabilityPolicy,
+        HistoryPolicy,
+        QoSProfile,
+        ReliabilityPolicy,
+    )
+
+    class Recorder(Node):  # type: ignore[misc]
+        """Subscribes topics (raw bytes) as they appear and writes them to the bag."""
+
+        def __init__(self) -> None:
+            super().__init__("slip_bag", context=context)
+            self.writes_group = MutuallyExclusiveCallbackGroup()
+            self.graph_group = MutuallyExclusiveCallbackGroup()
+            self.subscribed: dict[str, Any] = {}
+            self.warned: set[str] = set()
+            self.lock = threading.Lock()
+            self.errors: list[str] = []
+            self.last_write = time.monotonic()
+            self.create_timer(0.1, self.discover, callback_group=self.graph_group)
+            self.create_timer(flush_period_s, writer.flush, callback_group=self.graph_group)
+            self.discover()
+
+        def discover(self) -> None:
+            for topic, types in self.get_topic_names_and_types():
+                if topic in self.subscribed or not record_topic_wanted(
+                    topic, explicit, exclude, include_hidden
+                ):
+                    continue
+                if len(types) != 1:
+                    self.warn_once(topic, f"{topic} has several types {types}: not recorded")
+                    continue
+                self.subscribe(topic, types[0])
+
+        def warn_once(self, key: str, text: str) -> None:
+            if key not in self.warned:
+                self.warned.add(key)
+                _log(f"warning: {text}")
+
+        def subscribe(self, topic: str, type_name: str) -> None:
+            cls = message_class(type_name)
+            if cls is None:
+                self.warn_once(topic, f"{topic}: type {type_name} is not installed here, "
+                                      "cannot subscribe (source its package)")
+                return
+            infos = self.get_publishers_info_by_topic(topic)
+            offered = [_qos_from_endpoint(i.qos_profile) for i in infos]
+            reliable = all(q.reliability == "reliable" for q in offered)
+            latched = bool(offered) and all(q.durability == "transient_local" for q in offered)
+            qos = QoSProfile(
+                history=HistoryPolicy.KEEP_ALL,
+                reliability=ReliabilityPolicy.RELIABLE if reliable
+                else ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                else DurabilityPolicy.VOLATILE,
+            )
+            try:
+                writer.add_topic(topic, type_name, qos=offered)
+            except BagError as err:
+                self.warn_once(topic, f"{topic}: {err}")
+                return
+
+            def callback(data: bytes, info: dict[str, Any]) -> None:
+                now = self.get_clock().now().nanoseconds
+                self.last_write = time.monotonic()
+                pub = int(info.get("source_timestamp", 0) or 0)
+                try:
+                    writer.write_serialized(topic, type_name, data, now, pub if pub > 0 else now)
+                except BagError as err:
+                    self.errors.append(str(err))
+
+            untyped_callback: Any = callback  # rclpy passes (bytes, message_info) to 2-arg ones
+            self.subscribed[topic] = self.create_subscription(
+                cls, topic, untyped_callback, qos, raw=True, callback_group=self.writes_group
+            )
+            _log(f"subscribed {topic} [{type_name}] "
+                 f"({'reliable' if reliable else 'best_effort'}, keep_all)")
+
+    return Recorder()
+
+
+def _record_output_path(out: str) -> Path:
+    p = Path(out)
+    if p.suffix == ".mcap":
+        return p
+    return p / f"{p.name}_0.mcap"
+
+
+def cmd_record(args: argparse.Namespace, ros_args: list[str]) -> int:
+    """``slip_bag record``: subscribe topics and write an MCAP bag until stopped."""
+    if not args.all and not args.topics:
+        _log("error: give topics to record, or --all")
+        return 2
+    if args.all and args.topics:
+        _log("error: give either --all or a topic list, not both")
+        return 2
+    if args.duration is not None and not args.duration > 0:
+        _log(f"error: --duration must be > 0 s, got {args.duration}")
+        return 2
+    out = _record_output_path(args.output)
+    if out.exists() and not args.overwrite:
+        _log(f"error: {out} exists (use --overwrite)")
+        return 2
+    exclude = re.compile(args.exclude) if args.exclude else None
+    stop = _StopFlag()
+    stop.install()
+    from rclpy.executors import (
+        ExternalShutdownException,
+        MultiThreadedExecutor,
+        SingleThreadedExecutor,
+    )
+
+    context = _init_rclpy(ros_args)
+    writer = BagWriter(out)
+    node = None
+    executor = None
+    spin = None
+    try:
+        node = _make_recorder(
+            writer, list(args.topics) if args.topics else None, exclude, args.include_hidden,
+            context, args.flush_period,
+        )
+        executor = (
+            MultiThreadedExecutor(num_threads=2, context=context)
+            if args.executor == "multi"
+            else SingleThreadedExecutor(context=context)
+        )
+        executor.add_node(node)
+        spin = threading.Thread(target=_spin_quietly, args=(executor,), daemon=True)
+        spin.start()
+        _log(f"recording to {out} "
+             f"({'all topics' if args.all else ', '.join(args.topics)}); Ctrl-C to stop")
+        deadline = None if args.duration is None else time.monotonic() + args.duration
+        while not stop.event.is_set():
+            if deadline is not None and time.monotonic() >= deadline:
+                break
+            stop.event.wait(0.1 if deadline is None else min(0.1, deadline - time.monotonic()))
+        if stop.signal_name:
+            _log(f"{stop.signal_name}: stopping")
+        # drain what DDS already received (reliable keep-all readers hold it) before closing
+        drain_end = time.monotonic() + args.drain
+        while time.monotonic() < drain_end and time.monotonic() - node.last_write < 0.3:
+            time.sleep(0.05)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if executor is not None:
+            _stop_executor(executor, spin)
+        if node is not None:
+            node.destroy_node()
+        import rclpy
+
+        rclpy.try_shutdown(context=context)
+        writer.close()
+    counts = writer.counts
+    total = sum(counts.values())
+    print(f"[slip_bag] recorded {total} messages on {len(counts)} topics to {out}")
+    for topic, n in sorted(counts.items()):
+        print(f"  {topic}  {n}")
+    if node is not None and node.errors:
+        _log(f"{len(node.errors)} write errors, first: {node.errors[0]}")
+        return 1
+    return 0
+
+
+def _stop_executor(executor: Any, spin: threading.Thread | None) -> None:
+    executor.shutdown(timeout_sec=2.0)
+    if spin is not None:
+        spin.join(timeout=2.0)
+
+
+def _spin_quietly(executor: Any) -> None:
+    from rclpy.executors import ExternalShutdownException
+
+    with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
+        executor.spin()
+
+
+# ---------------------------------------------------------------------------------------------
+# play
+# ---------------------------------------------------------------------------------------------
+
+
+def _play_qos(args: argparse.Namespace) -> Any:
+    from rclpy.qos import (
+        DurabilityPolicy,
+        HistoryPolicy,
+        QoSProfile,
+        ReliabilityPolicy,
+        qos_profile_sensor_data,
+    )
+
+    if args.qos == "sensor-data":
+        return qos_profile_sensor_data
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_ALL if args.keep_all or args.fast else HistoryPolicy.KEEP_LAST,
+        depth=PLAY_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
+def _sleep_until(target_ns: int, stop: threading.Event) -> None:
+    while True:
+        remaining = target_ns - time.monotonic_ns()
+        if remaining <= 0:
+            return
+        if remaining > 50_000_000:
+            if stop.wait(0.05):
+                return
+        else:
+            time.sleep(remaining / NS_PER_S)
+
+
+def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
+    """``slip_bag play``: publish the bag's messages with their original timing."""
+    for err in (validate_rate(args.rate),
+                validate_clock_hz(args.clock) if args.clock is not None else None):
+        if err:
+            _log(f"error: {err}")
+            return 2
+    if args.start_offset < 0:
+        _log(f"error: --start-offset must be >= 0 s, got {args.start_offset}")
+        return 2
+    try:
+        wait_for = parse_wait_for(args.wait_for or [])
+    except ValueError as err:
+        _log(f"error: {err}")
+        return 2
+    try:
+        reader = BagReader(args.bag)
+    except (BagError, OSError) as err:
+        _log(f"error: {err}")
+        return 2
+    if reader.damage:
+        _log(f"warning: bag is damaged: {reader.damage}; playing everything readable")
+    bag_topics = {t.topic: t for t in reader.topics()}
+    if args.topics:
+        unknown = [t for t in args.topics if t not in bag_topics]
+        if unknown:
+            _log(f"warning: not in the bag, ignored: {', '.join(unknown)}")
+        selected = [t for t in args.topics if t in bag_topics]
+    else:
+        selected = sorted(bag_topics)
+    playable = []
+    for t in selected:
+        if message_class(bag_topics[t].type_name) is None:
+            _log(f"warning: {t}: type {bag_topics[t].type_name} not installed here, skipped")
+        else:
+            playable.append(t)
+    if not playable:
+        _log("error: nothing to play")
+        return 2
+
+    stop = _StopFlag()
+    stop.install()
+    import rclpy
+    from rclpy.duration import Duration
+    from rclpy.executors import MultiThreadedExecutor
+    from rclpy.node import Node
+
+    context = _init_rclpy(ros_args)
+    node = Node("slip_bag", context=context)
+    qos = _play_qos(args)
+    pubs = {
+        t: node.create_publisher(message_class(bag_topics[t].type_name), t, qos) for t in playable
+    }
+    clock_pub = None
+    if args.clock is not None:
+        from rosgraph_msgs.msg import Clock
+
+        clock_pub = node.create_publisher(Clock, "/clock", qos)
+    executor = MultiThreadedExecutor(num_threads=2, context=context)
+    executor.add_node(node)
+    spin = threading.Thread(target=_spin_quietly, args=(executor,), daemon=True)
+    spin.start()
+    published = dict.fromkeys(playable, 0)
+    status = 0
+    lateness: list[int] = []
+    t_first = t_last = t_acked = time.monotonic()
+    try:
+        waitable = dict(pubs)
+        if clock_pub is not None:
+            waitable["/clock"] = clock_pub
+        need = wanted_subscribers(playable, args.wait_for_subscribers, wait_for)
+        unknown_wait = [t for t in need if t not in waitable]
+        if unknown_wait:
+            _log(f"warning: --wait-for topics not played, ignored: {', '.join(unknown_wait)}")
+            need = {t: n for t, n in need.items() if t in waitable}
+        if need:
+            _log(f"paused until subscribers match: "
+                 f"{', '.join(f'{t}>={n}' for t, n in sorted(need.items()))}")
+            deadline = time.monotonic() + args.wait_timeout
+            while True:
+                missing = missing_subscribers(
+                    need, {t: waitable[t].get_subscription_count() for t in need}
+                )
+                if not missing or stop.event.is_set():
+                    break
+                if time.monotonic() > deadline:
+                    _log(f"error: subscribers did not match within {args.wait_timeout} s: "
+                         + ", ".join(f"{t} {v}" for t, v in sorted(missing.items())))
+                    return 3
+                stop.event.wait(0.01)
+            if args.settle > 0:
+                stop.event.wait(args.settle)
+        start_ns = reader.start_ns + int(args.start_offset * NS_PER_S)
+        progress = Progress("play", None, enabled=not args.quiet)
+        clock_period_ns = int(NS_PER_S / args.clock) if args.clock is not None else 0
+        from rosgraph_msgs.msg import Clock as ClockMsg
+
+        def publish_clock(bag_ns: int) -> None:
+            assert clock_pub is not None
+            msg = ClockMsg()
+            msg.clock.sec, msg.clock.nanosec = divmod(max(0, bag_ns), NS_PER_S)
+            clock_pub.publish(msg)
+
+        total = 0
+        passes = 0
+        while not stop.event.is_set():
+            passes += 1
+            timeline: PlaybackTimeline | None = None
+            next_clock_ns = 0
+            last_clock_bag = -1
+            for m in reader.raw.iter_raw(playable, start_ns=start_ns):
+                if stop.event.is_set():
+                    break
+                if timeline is None:
+                    timeline = PlaybackTimeline(m.log_time_ns, time.monotonic_ns(), args.rate)
+                    next_clock_ns = timeline.wall_start_ns
+                    if passes == 1:
+                        t_first = time.monotonic()
+                if args.fast:
+                    if clock_pub is not None and (
+                        last_clock_bag < 0 or m.log_time_ns - last_clock_bag >= clock_period_ns
+                    ):
+                        publish_clock(m.log_time_ns)
+                        last_clock_bag = m.log_time_ns
+                else:
+                    due = timeline.due_wall_ns(m.log_time_ns)
+                    if clock_pub is not None:
+                        while next_clock_ns <= due and not stop.event.is_set():
+                            _sleep_until(next_clock_ns, stop.event)
+                            publish_clock(min(timeline.bag_time_at(next_clock_ns), m.log_time_ns))
+                            next_clock_ns += clock_period_ns
+                    _sleep_until(due, stop.event)
+                    if stop.event.is_set():
+                        break
+                    lateness.append(time.monotonic_ns() - due)
+                pubs[m.topic].publish(m.data)
+                published[m.topic] += 1
+                total += 1
+                if total % 1000 == 0:
+                    progress.update(total, f"bag time {(m.log_time_ns - reader.start_ns) / 1e9:.1f}"
+                                    f"/{(reader.end_ns - reader.start_ns) / 1e9:.1f} s")
+            if not args.loop or total == 0:
+                break
+        t_last = time.monotonic()
+        if stop.signal_name:
+            _log(f"{stop.signal_name}: stopping")
+        # let reliable subscribers receive everything before the publishers go away
+        for topic, pub in pubs.items():
+            if not pub.wait_for_all_acked(Duration(seconds=args.ack_timeout)):
+                _log(f"warning: {topic}: not all messages acknowledged by the subscribers")
+        t_acked = time.monotonic()
+    finally:
+        _stop_executor(executor, spin)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    total = sum(published.values())
+    elapsed = max(t_last - t_first, 1e-9) if total else 0.0
+    rate = total / elapsed if elapsed > 0 else 0.0
+    print(f"[slip_bag] published {total} messages in {elapsed:.3f} s ({rate:.0f} msg/s), "
+          f"all acknowledged {t_acked - t_last:.3f} s later")
+    for topic, n in sorted(published.items()):
+        print(f"  {topic}  {n}")
+    if lateness:
+        print(f"[slip_bag] timing: {lateness_summary(lateness)}")
+    if reader.damage:
+        print(f"[slip_bag] damage: {reader.damage}")
+    return status
+
+
+# ---------------------------------------------------------------------------------------------
+# CLI
+# ---------------------------------------------------------------------------------------------
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of ``slip_bag``."""
+    parser = argparse.ArgumentParser(
+        prog="slip_bag",
+        description="Inspect, record and play ROS 2 bags in MCAP (as rosbag2's MCAP plugin "
+        "writes them). ROS arguments go after --ros-args.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="examples:\n"
+        "  slip_bag info bags/trial.mcap\n"
+        "  slip_bag record -o /tmp/out.mcap /left/imu/leg /left/shoe/state --duration 10\n"
+        "  slip_bag play bags/trial.mcap --clock 200 --wait-for-subscribers 1\n"
+        "  slip_bag play bags/trial.mcap --fast --topics /left/imu/heel",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p_info = sub.add_parser("info", help="topics, types, counts, duration, rates, metadata, damage")
+    p_info.add_argument("bag", help="MCAP file (or a rosbag2 directory with one .mcap)")
+    p_info.add_argument("--summary-only", action="store_true",
+                        help="do not read the chunks (no rates, no damage check inside chunks)")
+    p_info.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+
+    p_rec = sub.add_parser("record", help="record topics to an MCAP bag until Ctrl-C/--duration")
+    p_rec.add_argument("-o", "--output", required=True,
+                       help="output .mcap file, or a directory (then DIR/DIR_0.mcap)")
+    p_rec.add_argument("topics", nargs="*", help="topics to record")
+    p_rec.add_argument("-a", "--all", action="store_true",
+                       help="record every topic that appears (not /rosout, /parameter_events, "
+                       "hidden topics)")
+    p_rec.add_argument("--exclude", help="regex of topics not to record with --all")
+    p_rec.add_argument("--include-hidden", action="store_true", help="with --all: hidden too")
+    p_rec.add_argument("--duration", type=float, help="stop after S seconds (wall time)")
+    p_rec.add_argument("--flush-period", type=float, default=1.0,
+                       help="seconds between flushes to disk (what a killed recorder keeps)")
+    p_rec.add_argument("--drain", type=float, default=5.0,
+                       help="on stop, keep writing already-received messages for up to S s "
+                       "(until 0.3 s pass without one)")
+    p_rec.add_argument("--executor", choices=["single", "multi"], default="single",
+                       help="executor spinning the subscriptions (default single-threaded)")
+    p_rec.add_argument("--overwrite", action="store_true", help="replace an existing file")
+
+    p_play = sub.add_parser("play", help="publish a bag with its original timing")
+    p_play.add_argument("bag", help="MCAP file (or a rosbag2 directory with one .mcap)")
+    p_play.add_argument("-r", "--rate", type=float, default=1.0, help="speed factor (default 1)")
+    p_play.add_argument("-l", "--loop", action="store_true", help="play again and again")
+    p_play.add_argument("--start-offset", type=float, default=0.0,
+                        help="skip the first S seconds of the bag")
+    p_play.add_argument("--topics", nargs="+", help="play only these topics")
+    p_play.add_argument("--clock", type=float, nargs="?", const=100.0, default=None,
+                        metavar="HZ", help="publish /clock (rosgraph_msgs/Clock) at HZ "
+                        "(default 100) with the playback time")
+    p_play.add_argument("--fast", action="store_true",
+                        help="as fast as possible, keeping message order (flow-controlled)")
+    p_play.add_argument("--ack-timeout", type=float, default=5.0,
+                        help="seconds to wait for subscribers to acknowledge (fast mode, end)")
+    wait = p_play.add_mutually_exclusive_group()
+    wait.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
+                      help="start only when every played topic has N matched subscribers")
+    wait.add_argument("--wait-for", action="append", metavar="TOPIC=N",
+                      help="start only when TOPIC has N matched subscribers (repeatable)")
+    p_play.add_argument("--wait-timeout", type=float, default=60.0,
+                        help="give up (exit 3) if subscribers have not matched after S seconds")
+    p_play.add_argument("--settle", type=float, default=0.2,
+                        help="seconds to wait after the subscribers matched (discovery settles)")
+    p_play.add_argument("--qos", choices=["reliable", "sensor-data"], default="reliable",
+                        help="reliable keep-last 1000 (default) or sensor-data (best effort)")
+    p_play.add_argument("--keep-all", action="store_true", help="keep-all publisher history")
+    p_play.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``slip_bag`` executable."""
+    from rclpy.utilities import remove_ros_args
+
+    full = list(sys.argv if argv is None else ["slip_bag", *argv])
+    cli = remove_ros_args(args=full)[1:]
+    parser = build_parser()
+    args = parser.parse_args(cli)
+    handlers: dict[str, Callable[[], int]] = {
+        "info": lambda: cmd_info(args),
+        "record": lambda: cmd_record(args, full),
+        "play": lambda: cmd_play(args, full),
+    }
+    try:
+        return handlers[args.command]()
+    except BagError as err:
+        _log(f"error: {err}")
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
