@@ -1,0 +1,178 @@
+"""Compliant foot-floor contact with friction-limited slip (seed ch. 4.3-4.4, Table 2.1).
+
+Normal force: a stiff spring-damper per sole point, ``F_n = max(0, k_n δ + c_n(δ) δ̇)`` with
+the damping faded in over the first ``damping_ramp`` of penetration so that touch-down has no
+force step (a linearised Hunt-Crossley law).
+
+Tangential force: elasto-plastic Coulomb friction with Stribeck weakening. While a point
+sticks, a stiff tangential spring ties it to its anchor (``F_t = -k_t (x - x_a) - c_t ẋ``), so
+the stick phase has only elastic (sub-millimetre) drift. Once the required friction exceeds
+the available static friction, ``|F_t| > μ_s F_n``, the point slides with
+``F_t = -sign(ẋ) μ(ẋ) F_n``, ``μ(v) = μ_d + (μ_s - μ_d) exp(-(v / v_s)²)`` - the seed's slip
+law ``F_x = -μ F_n`` (4.14) - and re-sticks when its velocity falls to ``v_stick`` or
+reverses. The anchor follows a sliding point so that sticking resumes without a force step.
+
+The floor is z = 0 in world axes, split along x into patches with their own μ_s / μ_d.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gait_sim.core.errors import ConfigError
+
+Array = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+# Table 2.1 of the seed (static, dynamic) and the μ = 0.05 soap of ch. 6.5
+FLOOR_MATERIALS: dict[str, tuple[float, float]] = {
+    "dry": (1.05, 0.75),
+    "soap": (0.55, 0.10),
+    "soap_005": (0.08, 0.05),
+}
+
+
+@dataclass(frozen=True)
+class FloorPatch:
+    """A floor interval [x_min, x_max) with its own static/dynamic friction."""
+
+    x_min: float
+    x_max: float
+    mu_static: float
+    mu_dynamic: float
+
+    def validate(self) -> str | None:
+        """Return an error message for an unphysical patch, else None."""
+        if not self.x_min < self.x_max:
+            return f"floor patch x_min {self.x_min} must be < x_max {self.x_max}"
+        if not (0.0 < self.mu_dynamic <= self.mu_static <= 3.0):
+            return (f"floor patch needs 0 < mu_dynamic ({self.mu_dynamic}) <= mu_static "
+                    f"({self.mu_static}) <= 3")
+        return None
+
+
+@dataclass
+class Floor:
+    """Floor z = 0: a default material plus patches (the last matching patch wins)."""
+
+    mu_static: float = FLOOR_MATERIALS["dry"][0]
+    mu_dynamic: float = FLOOR_MATERIALS["dry"][1]
+    patches: list[FloorPatch] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        err = FloorPatch(-1.0, 1.0, self.mu_static, self.mu_dynamic).validate()
+        for p in self.patches:
+            err = err or p.validate()
+        if err:
+            raise ConfigError(err)
+
+    def friction(self, x: Array) -> tuple[Array, Array]:
+        """Static and dynamic friction coefficients at floor positions ``x``."""
+        mu_s = np.full(x.shape, self.mu_static)
+        mu_d = np.full(x.shape, self.mu_dynamic)
+        for p in self.patches:
+            inside = (x >= p.x_min) & (x < p.x_max)
+            mu_s[inside] = p.mu_static
+            mu_d[inside] = p.mu_dynamic
+        return mu_s, mu_d
+
+
+@dataclass(frozen=True)
+class ContactParams:
+    """Stiffness/damping of one sole point and the friction law constants."""
+
+    k_normal: float = 6.0e4        # [N/m] per point
+    c_normal: float = 1.5e3        # [N s/m] per point (full value beyond damping_ramp)
+    damping_ramp: float = 1.0e-3   # [m]
+    k_tangent: float = 1.5e5       # [N/m] per point, stick spring
+    c_tangent: float = 6.0e2       # [N s/m] per point
+    v_stribeck: float = 0.01       # [m/s]
+    v_stick: float = 0.004         # [m/s] a sliding point re-sticks below this speed
+
+    def validate(self) -> str | None:
+        """Return an error message for a non-positive constant, else None."""
+        for name in self.__dataclass_fields__:
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                return f"contact.{name} = {value} must be finite and > 0"
+        return None
+
+
+@dataclass
+class ContactForces:
+    """Forces of the floor on a set of points and their linearisation for the integrator."""
+
+    force: Array         # (n, 2) world x/z force on each point
+    stiffness: Array     # (n, 2) -∂F/∂p (diagonal per axis) for the implicit step
+    damping: Array       # (n, 2) -∂F/∂ṗ
+    in_contact: BoolArray
+    sliding: BoolArray
+    mu_static: Array
+    mu_dynamic: Array
+
+
+class PointContact:
+    """Contact state (anchors, stick/slide mode) of a fixed set of sole points."""
+
+    def __init__(self, n_points: int, params: ContactParams) -> None:
+        err = params.validate()
+        if err:
+            raise ConfigError(err)
+        self.params = params
+        self.anchor = np.full(n_points, np.nan)
+        self.sliding = np.zeros(n_points, dtype=bool)
+        self.slide_dir = np.zeros(n_points)
+
+    def evaluate(self, pos: Array, vel: Array, floor: Floor) -> ContactForces:
+        """Floor forces on points at ``pos`` (n, 2) moving with ``vel`` (n, 2); updates modes."""
+        p = self.params
+        n = pos.shape[0]
+        pen = -pos[:, 1]
+        touch = pen > 0.0
+        force = np.zeros((n, 2))
+        stiff = np.zeros((n, 2))
+        damp = np.zeros((n, 2))
+        mu_s, mu_d = floor.friction(pos[:, 0])
+        # normal
+        cn = p.c_normal * np.clip(pen / p.damping_ramp, 0.0, 1.0)
+        fn = np.where(touch, p.k_normal * pen - cn * vel[:, 1], 0.0)
+        fn = np.maximum(fn, 0.0)
+        loaded = touch & (fn > 0.0)
+        force[:, 1] = fn
+        stiff[loaded, 1] = p.k_normal
+        damp[loaded, 1] = cn[loaded]
+        # points that left the floor forget their anchor
+        self.anchor[~touch] = np.nan
+        self.sliding[~touch] = False
+        new = touch & np.isnan(self.anchor)
+        self.anchor[new] = pos[new, 0]
+        vx = vel[:, 0]
+        trial = -p.k_tangent * (pos[:, 0] - self.anchor) - p.c_tangent * vx
+        # sliding points re-stick when slow or reversed
+        restick = self.sliding & (vx * self.slide_dir <= p.v_stick)
+        self.sliding[restick] = False
+        # sticking points break loose when the required friction exceeds μ_s F_n
+        breaks = touch & ~self.sliding & (np.abs(trial) > mu_s * fn)
+        if np.any(breaks):
+            direction = np.where(np.abs(vx) > 1e-6, np.sign(vx), -np.sign(trial))
+            self.slide_dir[breaks] = direction[breaks]
+            self.sliding[breaks] = True
+        slide = touch & self.sliding
+        stick = touch & ~self.sliding
+        speed = np.abs(vx)
+        mu = mu_d + (mu_s - mu_d) * np.exp(-((speed / p.v_stribeck) ** 2))
+        f_slide = -self.slide_dir * mu * fn
+        ft = np.where(stick, trial, np.where(slide, f_slide, 0.0))
+        # a stuck point with no normal load cannot carry friction
+        ft = np.where(stick, np.clip(ft, -mu_s * fn, mu_s * fn), ft)
+        force[:, 0] = ft
+        stiff[stick & loaded, 0] = p.k_tangent
+        damp[stick & loaded, 0] = p.c_tangent
+        # a sliding point drags its anchor along (spring at the friction limit)
+        self.anchor[slide] = pos[slide, 0] + ft[slide] / p.k_tangent
+        return ContactForces(force=force, stiffness=stiff, damping=damp, in_contact=touch,
+                             sliding=slide, mu_static=mu_s, mu_dynamic=mu_d)

@@ -1,0 +1,204 @@
+"""Human-like gait controller of the 7-link walker (seed ch. 4.2.2, 4.3.3, 6.7).
+
+A phase-based tracking controller in the spirit of the seed's gait-profile tracking, made
+robust with SIMBICON-style balance feedback (Yin, Loken, van de Panne, SIGGRAPH 2007):
+
+* Gait clock: the leg that struck last is the *lead* leg, its phase is φ = t_HS / T
+  (T stride time at the commanded speed), the other leg's phase is φ + 0.5. The reference
+  curves (knee flexion, ankle dorsiflexion, thigh pitch) are the Fourier fits to the
+  Fukuchi et al. 2018 walking data (:mod:`gait_sim.core.gait_reference`).
+* Stance leg: knee and ankle track the reference by joint PD; the stance hip does not track,
+  it keeps the HAT upright: ``τ_hip,stance = τ_torso - τ_hip,swing`` (shared by load in double
+  stance), with ``τ_torso = k_p (θ_HAT,d - θ_HAT) - k_d θ̇_HAT``.
+* Swing leg: the hip tracks the *world* thigh pitch of the reference plus foot-placement
+  feedback ``θ_d = θ_ref(φ) - c_d (x_COM - x_ankle,stance - d_ref) - c_v (ẋ_COM - v_d)``.
+  Toe-off happens when the trailing leg's phase reaches the reference stance fraction;
+  the swing ends at the detected heel strike (normal load) and roles swap.
+* Slip reaction (ch. 6.7): ``reaction_delay`` after the slip onset the CNS reacts: the
+  slipping leg's hip extends and knee flexes to pull the foot back under the body, the
+  other leg makes a fast compensatory step (late-swing targets with placement ahead of the
+  COM); a too late or too weak reaction ends in a fall.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gait_sim.core.gait_reference import GaitReference
+from gait_sim.core.multibody import FOOT, HAT, SHANK, THIGH
+
+Array = NDArray[np.float64]
+SIDES = ("left", "right")
+OTHER = {"left": "right", "right": "left"}
+JOINT_INDEX = {"left": (0, 1, 2), "right": (3, 4, 5)}
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """Gains and gait shape of the controller (SI units)."""
+
+    speed: float = 1.2                 # [m/s] commanded walking speed
+    hat_lean: float = 0.04             # [rad] HAT forward lean target
+    kp_torso: float = 1500.0
+    kd_torso: float = 150.0
+    kp_swing_hip: float = 500.0
+    kd_swing_hip: float = 40.0
+    kp_knee: float = 250.0             # swing knee
+    kd_knee: float = 12.0
+    kp_knee_stance: float = 2000.0
+    kd_knee_stance: float = 80.0
+    kp_ankle: float = 300.0
+    kd_ankle: float = 12.0
+    kp_ankle_swing: float = 150.0
+    kd_ankle_swing: float = 6.0
+    c_d: float = 0.4                   # [rad/m] foot placement on COM position
+    c_v: float = 0.25                  # [rad s/m] foot placement on COM velocity
+    d_ref: float = 0.0                 # [m] nominal COM-ahead-of-ankle at mid-swing
+    heel_strike_load: float = 30.0     # [N] normal load that marks a heel strike
+    min_swing_fraction: float = 0.4   # [-] of the stride before a new heel strike counts
+    reaction_delay: float = 0.2        # [s] slip onset to reaction (ch. 6.7)
+    reaction_gain: float = 1.0         # [-] 0 disables the slip reaction
+    max_torque: float = 600.0          # [N m] joint torque saturation
+    harness_max_force: float = 60.0    # [N] saturation of the hip guide force (0: off)
+    harness_k: float = 300.0           # [N/m]
+    harness_c: float = 200.0           # [N s/m]
+    swing_lead: float = 0.05           # [-] swing targets run this much phase ahead (lag)
+    clearance_knee: float = 0.15       # [rad] extra swing knee flexion at mid-swing
+    clearance_width: float = 0.35      # [-] phase span of the clearance bump from 0.6
+    retraction: float = 0.1            # [rad] extra swing-thigh retraction over late swing
+    clearance_ankle: float = 0.1       # [rad] minimum swing ankle dorsiflexion after toe-off
+
+    def stride_time(self, ref: GaitReference) -> float:
+        """Stride time at the commanded speed (stride length grows with sqrt(speed))."""
+        return ref.stride_time * math.sqrt(ref.speed / self.speed)
+
+
+@dataclass
+class ControllerState:
+    """Mutable gait-clock and reaction state."""
+
+    lead: str = "left"
+    t_hs: float = 0.0                      # time of the lead leg's heel strike
+    swing: dict[str, bool] = field(default_factory=lambda: {"left": False, "right": True})
+    slip_onset: dict[str, float] = field(default_factory=lambda: {"left": -1.0, "right": -1.0})
+    reacting: str = ""                     # side whose slip triggered a reaction
+    reaction_start: float = -1.0
+
+
+class GaitController:
+    """Computes joint torques and the PD gains used (for the implicit integrator)."""
+
+    def __init__(self, ref: GaitReference, params: GaitParams) -> None:
+        self.ref = ref
+        self.p = params
+        self.T = params.stride_time(ref)
+        self.state = ControllerState()
+
+    def phase(self, side: str, t: float) -> float:
+        """Gait phase of ``side`` (0 = its heel strike), may exceed 1 in a late swing."""
+        base = (t - self.state.t_hs) / self.T
+        return base if side == self.state.lead else base + 0.5
+
+    def update_events(self, t: float, normal_load: dict[str, float],
+                      slipping: dict[str, bool]) -> list[tuple[str, str]]:
+        """Advance the gait state machine; returns controller events (side, name)."""
+        st = self.state
+        events: list[tuple[str, str]] = []
+        for side in SIDES:
+            phi = self.phase(side, t)
+            if (not st.swing[side] and side != st.lead
+                    and phi >= self.ref.stance_fraction and normal_load[side] < 200.0):
+                st.swing[side] = True
+                events.append((side, "toe_off"))
+            if (st.swing[side] and normal_load[side] > self.p.heel_strike_load
+                    and phi > 0.5 + self.p.min_swing_fraction):
+                st.swing[side] = False
+                st.lead = side
+                st.t_hs = t
+                events.append((side, "heel_strike"))
+            if slipping[side] and st.slip_onset[side] < 0.0:
+                st.slip_onset[side] = t
+            if not slipping[side] and st.slip_onset[side] >= 0.0 and st.reacting != side:
+                st.slip_onset[side] = -1.0
+            if (st.slip_onset[side] >= 0.0 and not st.reacting and self.p.reaction_gain > 0.0
+                    and t - st.slip_onset[side] >= self.p.reaction_delay):
+                st.reacting = side
+                st.reaction_start = t
+                events.append((side, "reaction"))
+        if st.reacting and t - st.reaction_start > 0.8:
+            st.slip_onset[st.reacting] = -1.0
+            st.reacting = ""
+        return events
+
+    def torques(self, t: float, q: Array, v: Array, com: Array, com_vel: Array,
+                ankle_x: dict[str, float],
+                normal_load: dict[str, float]) -> tuple[Array, Array, Array]:
+        """Joint torques (6,), and the kp, kd (6,) whose PD part the integrator treats implicitly.
+
+        The returned torque is the full torque; the PD part is ``kp (q_d - q) + kd (q̇_d - q̇)``.
+        """
+        p, st, ref = self.p, self.state, self.ref
+        tau = np.zeros(6)
+        kp = np.zeros(6)
+        kd = np.zeros(6)
+        th = q[2:]
+        om = v[2:]
+        rate = 1.0 / self.T
+        stance = [s for s in SIDES if not st.swing[s]]
+        torso = p.kp_torso * (p.hat_lean - th[HAT]) - p.kd_torso * om[HAT]
+        swing_hip_total = 0.0
+        for side in SIDES:
+            hip_i, knee_i, ankle_i = JOINT_INDEX[side]
+            phi = self.phase(side, t)
+            ph = min(phi + p.swing_lead, 1.0) if st.swing[side] else phi
+            knee_d, knee_r = ref.angle("knee", ph)
+            ankle_d, ankle_r = ref.angle("ankle", ph)
+            thigh_d, thigh_r = ref.angle("thigh", ph)
+            knee = th[SHANK[side]] - th[THIGH[side]]
+            knee_v = om[SHANK[side]] - om[THIGH[side]]
+            ankle = th[SHANK[side]] - th[FOOT[side]]
+            ankle_v = om[SHANK[side]] - om[FOOT[side]]
+            if st.swing[side]:
+                # foot clearance: a bump of extra knee flexion over mid-swing
+                knee_d += p.clearance_knee * math.sin(math.pi * min(max(
+                    (ph - 0.6) / p.clearance_width, 0.0), 1.0))
+                if ph > 0.62:  # dorsiflex the swing foot so the toe clears the floor
+                    ankle_d, ankle_r = max(ankle_d, p.clearance_ankle), 0.0
+                stance_side = OTHER[side]
+                d = com[0] - ankle_x[stance_side]
+                target = thigh_d - p.c_d * (d - p.d_ref) - p.c_v * (com_vel[0] - p.speed)
+                target += p.retraction * min(max((phi - 0.85) / 0.1, 0.0), 1.0)
+                if st.reacting == stance_side:
+                    # compensatory step: reach forward fast, knee straightening
+                    target = -0.45 * p.reaction_gain + (1 - p.reaction_gain) * target
+                    knee_d, knee_r = 0.15, 0.0
+                    thigh_r = 0.0
+                # hip flexion torque rotates the thigh backwards-up: θ_thigh decreases
+                hip_tau = -(p.kp_swing_hip * (target - th[THIGH[side]])
+                            + p.kd_swing_hip * (thigh_r * rate - om[THIGH[side]]))
+                swing_hip_total += hip_tau
+                tau[hip_i] = hip_tau
+                kp_a, kd_a = p.kp_ankle_swing, p.kd_ankle_swing
+                kp_k, kd_k = p.kp_knee, p.kd_knee
+            else:
+                kp_a, kd_a = p.kp_ankle, p.kd_ankle
+                kp_k, kd_k = p.kp_knee_stance, p.kd_knee_stance
+                if st.reacting == side:
+                    knee_d, knee_r = knee_d + 0.3 * p.reaction_gain, 0.0
+            tau[knee_i] = kp_k * (knee_d - knee) + kd_k * (knee_r * rate - knee_v)
+            tau[ankle_i] = kp_a * (ankle_d - ankle) + kd_a * (ankle_r * rate - ankle_v)
+            kp[knee_i], kd[knee_i] = kp_k, kd_k
+            kp[ankle_i], kd[ankle_i] = kp_a, kd_a
+        # stance hips hold the HAT: their torques act +τ on the HAT pitch
+        need = torso - swing_hip_total
+        if stance:
+            loads = np.array([max(normal_load[s], 1.0) for s in stance])
+            share = loads / loads.sum()
+            for s, w in zip(stance, share, strict=True):
+                tau[JOINT_INDEX[s][0]] = w * need
+        np.clip(tau, -p.max_torque, p.max_torque, out=tau)
+        return tau, kp, kd
