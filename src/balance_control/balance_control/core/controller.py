@@ -301,11 +301,15 @@ class HybridRecoveryController:
             demand = self._single_stance_nonslip(t, xi)
         else:
             demand = 0.0
+        if not math.isfinite(demand):
+            demand = 0.0  # never command a non-finite ZMP: ankle (u = x_s) is the safe choice
+            finite = False
         target = min(max(demand, lower), upper)
         step_required = finite and (demand > upper or demand < lower)
         mem.zmp_state = target
         mem.last_time = t if math.isfinite(t) else mem.last_time
-        mem.phase = phase
+        if finite:
+            mem.phase = phase  # an invalid state enters the phase (plans its profile) later
         planned = phase in (Phase.S1, Phase.S3)
         return ControlOutput(
             phase=phase,
