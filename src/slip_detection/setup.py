@@ -19,6 +19,8 @@ setup(
     entry_points={
         "console_scripts": [
             "imu_ingest = slip_detection.imu_ingest:main",
+            "slip_detector = slip_detection.slip_detector:main",
+            "slip_calibrate = slip_detection.slip_calibrate:main",
         ],
     },
 )

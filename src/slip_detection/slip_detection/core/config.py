@@ -51,7 +51,7 @@ _SUBJECT = [
 _DETECTOR = [
     ParamSpec("sample_rate_hz", 1000.0, "[Hz] nominal LegImu rate (filter design)", 20.0, 5000.0),
     ParamSpec("max_gap", 0.05, "[s] a larger stamp gap resets the detector", 0.001, 10.0),
-    ParamSpec("tilt_time_constant", 3.0, "[s] complementary tilt filter time constant",
+    ParamSpec("tilt_time_constant", 3.0, "[s] tilt filter: low-pass of the world specific force",
               0.05, 60.0),
     # gait events (ch. 5.4.2, 5.5.3)
     ParamSpec("events.swing_rate_threshold_deg_s", 100.0,

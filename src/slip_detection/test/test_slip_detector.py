@@ -1,0 +1,109 @@
+"""Streaming detector on synthetic walking: detection only in stance, bad input, recovery."""
+
+import math
+
+import numpy as np
+import pytest
+from slip_detection.core.config import DetectorConfig
+from slip_detection.core.detector import LegSample, LegSlipDetector, replay
+from slip_detection.core.errors import SlipConfigError
+from slip_detection.core.synthetic import SlipSpec, synthetic_walk
+
+CFG = DetectorConfig.from_values({})
+
+
+@pytest.fixture(scope="module")
+def slip_walk():
+    return synthetic_walk(n_strides=6, slips={3: SlipSpec(0.15, 0.3)}, gyro_noise=0.01,
+                          accel_noise=0.05, seed=7)
+
+
+def test_slip_detected_shortly_after_heel_strike_and_only_there(slip_walk):
+    r = replay(CFG, slip_walk.data)
+    assert len(r.detections) == 1
+    hs, det = r.detections[0]
+    assert hs == pytest.approx(slip_walk.heel_strikes[3], abs=0.02)
+    assert 0.0 <= det - hs <= 0.09
+    # detected flag set only after a detection, EKF held 400 ms after it
+    flagged = r.t[r.slip_detected > 0]
+    assert flagged.min() >= det and flagged.max() <= det + 0.4 + 1e-9
+    active = r.t[(r.ekf_active > 0) & (r.t > det) & (r.t < slip_walk.heel_strikes[4])]
+    assert active.max() == pytest.approx(det + 0.4, abs=2e-3)
+    assert np.all(np.isfinite(r.slip_indicator))
+
+
+def test_no_detection_in_normal_walking_and_never_outside_stance():
+    w = synthetic_walk(n_strides=10, gyro_noise=0.01, accel_noise=0.05, seed=11)
+    r = replay(CFG, w.data)
+    assert r.detections == []
+    # a detector forced to always fire (S_s tiny, gamma huge) still fires only in stance
+    eager = DetectorConfig.from_values({"indicator.slip_threshold": 1e-6,
+                                        "indicator.gamma_deg_s2": 1e5})
+    r2 = replay(eager, w.data)
+    assert len(r2.detections) >= 8
+    for hs, det in r2.detections:
+        assert det >= hs
+        i = np.searchsorted(r2.t, det)
+        assert r2.in_stance[i] > 0
+
+
+def test_nan_samples_are_dropped_without_false_detection(slip_walk):
+    data = slip_walk.data.copy()
+    rng = np.random.default_rng(2)
+    bad = rng.choice(len(data), 50, replace=False)
+    data[bad, rng.integers(1, 14, 50)] = np.nan
+    data[bad[:5], 0] = np.nan
+    r = replay(CFG, data)
+    assert r.counters.invalid_samples == 50
+    assert len(r.detections) == 1
+    assert r.detections[0][0] == pytest.approx(slip_walk.heel_strikes[3], abs=0.02)
+
+
+def test_time_jump_back_resets_and_recovers_at_next_stance(slip_walk):
+    """A bag loop: the stamps restart from the beginning in the middle of a normal stance."""
+    d = slip_walk.data
+    cut = np.searchsorted(slip_walk.t, slip_walk.heel_strikes[2] + 0.1)
+    looped = np.vstack([d[:cut], d])
+    r = replay(CFG, looped)
+    assert r.counters.time_jumps == 1
+    # the one real slip is found again after the loop, nothing else
+    assert len(r.detections) == 1
+    assert r.detections[0][0] == pytest.approx(slip_walk.heel_strikes[3], abs=0.02)
+
+
+def test_silent_sensor_resets_then_recovers():
+    """300 ms of silence over a slip's heel strike: no detection there, recovery afterwards."""
+    w = synthetic_walk(n_strides=8, slips={3: SlipSpec(), 6: SlipSpec()}, seed=7)
+    t = w.t
+    gap = (t > w.heel_strikes[3] - 0.2) & (t < w.heel_strikes[3] + 0.1)
+    r = replay(CFG, w.data[~gap])
+    assert r.counters.gaps == 1
+    hs_found = [hs for hs, _ in r.detections]
+    assert len(hs_found) == 1
+    assert hs_found[0] == pytest.approx(w.heel_strikes[6], abs=0.02)
+
+
+def test_duplicate_and_garbage_samples():
+    det = LegSlipDetector(CFG)
+    s = LegSample(1.0, *([0.0] * 12), 9.8)
+    out, _ = det.process(s)
+    assert out is not None
+    out, _ = det.process(s)
+    assert out is None and det.counters.duplicate_stamps == 1
+    out, _ = det.process(LegSample(1.001, 1e9, *([0.0] * 11), 9.8))
+    assert out is None and det.counters.invalid_samples == 1
+    out, _ = det.process(LegSample(1.002, *([0.0] * 12), 9.8))
+    assert out is not None and not out.in_stance and math.isnan(out.x_s)
+    assert math.isnan(out.time_since_heel_strike)
+
+
+@pytest.mark.parametrize(("name", "value"), [
+    ("events.min_stride_time", 3.0),
+    ("subject.imu_shank_distal_from_knee", 0.05),
+    ("indicator.cutoff_hz", 600.0),
+    ("ekf.r_accel", -1.0),
+    ("ekf.foot_link", 1.0),
+])
+def test_bad_parameters_raise_with_a_message(name, value):
+    with pytest.raises(SlipConfigError, match=name.split(".")[-1]):
+        DetectorConfig.from_values({name: value})

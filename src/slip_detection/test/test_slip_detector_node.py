@@ -1,0 +1,128 @@
+"""ROS integration: slip_detector node in /left on sim time; LegImu in, SlipState out."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from slip_detection.core.synthetic import SlipSpec, synthetic_walk
+
+from slip_msgs.msg import GaitEvent, LegImu, SlipState
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+ROOT = Path(__file__).resolve().parents[3]
+QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                 reliability=ReliabilityPolicy.RELIABLE)
+T0_NS = 1_700_000_000_000_000_000
+
+
+def _stamp(ns: int) -> Time:
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def _leg_imu(row, stamp_ns: int, side: str) -> LegImu:
+    m = LegImu()
+    m.header.stamp = _stamp(stamp_ns)
+    m.header.frame_id = f"{side}_leg"
+    m.side = side
+    _t, w_s, w_t, w_h, s1x, s1y, s2x, s2y, t1x, t1y, t2x, t2y, hx, hy = (float(v) for v in row)
+    for sample, w, ax, ay in ((m.thigh_proximal, w_t, t1x, t1y), (m.thigh_distal, w_t, t2x, t2y),
+                              (m.shank_proximal, w_s, s1x, s1y), (m.shank_distal, w_s, s2x, s2y),
+                              (m.heel, w_h, hx, hy)):
+        sample.stamp = m.header.stamp
+        sample.angular_velocity.z = w
+        sample.linear_acceleration.x = ax
+        sample.linear_acceleration.y = ay
+    return m
+
+
+def test_node_detects_the_slip_and_reports(ros_env, ros_context):
+    walk = synthetic_walk(n_strides=3, slips={2: SlipSpec()}, gyro_noise=0.01,
+                          accel_noise=0.05, seed=5, rate_hz=500.0)
+    cmd = ["slip_detector", "--ros-args", "-r", "__ns:=/left",
+           "--params-file", str(ROOT / "config/subject.yaml"),
+           "--params-file", str(ROOT / "config/slip_detector.yaml"),
+           "-p", "use_sim_time:=true", "-p", "sample_rate_hz:=500.0"]
+    proc = subprocess.Popen(cmd, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    node = Node("slip_detector_test", context=ros_context)
+    states: list[SlipState] = []
+    events: list[GaitEvent] = []
+    diags: list[DiagnosticArray] = []
+    node.create_subscription(SlipState, "/left/slip_state", states.append, QOS)
+    node.create_subscription(GaitEvent, "/left/gait_event", events.append, QOS)
+    node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
+    pub = node.create_publisher(LegImu, "/left/imu/leg", QOS)
+    clock = node.create_publisher(Clock, "/clock", 10)
+    client = node.create_client(SetParameters, "/left/slip_detector/set_parameters")
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    spin = threading.Thread(target=executor.spin, daemon=True)
+    spin.start()
+    try:
+        end = time.monotonic() + 30.0
+        while pub.get_subscription_count() == 0 or not client.service_is_ready():
+            assert time.monotonic() < end, "slip_detector did not come up"
+            assert proc.poll() is None, proc.stdout.read() if proc.stdout else ""
+            time.sleep(0.1)
+        # a bad value is refused with a reason, a good one accepted
+        bad = Parameter(name="events.min_stride_time", value=ParameterValue(
+            type=ParameterType.PARAMETER_DOUBLE, double_value=5.0))
+        res = client.call(SetParameters.Request(parameters=[bad]), timeout_sec=10.0)
+        assert res is not None and not res.results[0].successful
+        assert "max_stride_time" in res.results[0].reason
+        # stream the walk in real time (500 Hz) with /clock following the stamps
+        n = len(walk.data)
+        start = time.monotonic()
+        for i, row in enumerate(walk.data):
+            ns = T0_NS + round(float(row[0]) * 1e9)
+            if i % 5 == 0:
+                clock.publish(Clock(clock=_stamp(ns)))
+            pub.publish(_leg_imu(row, ns, "left"))
+            lag = start + i * 2e-3 - time.monotonic()
+            if lag > 0:
+                time.sleep(lag)
+        # the last second of /clock keeps the diagnostics timer going
+        last_ns = T0_NS + round(float(walk.data[-1, 0]) * 1e9)
+        end = time.monotonic() + 15.0
+        while (len(states) < n or not diags) and time.monotonic() < end:
+            last_ns += 50_000_000
+            clock.publish(Clock(clock=_stamp(last_ns)))
+            time.sleep(0.05)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            out, _ = proc.communicate(timeout=15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate()
+        executor.shutdown()
+        node.destroy_node()
+    assert proc.returncode in (0, -signal.SIGINT), out
+    assert len(states) == n, out
+    assert states[0].header.stamp == _stamp(T0_NS + round(float(walk.data[0, 0]) * 1e9))
+    detected = [s for s in states if s.slip_detected]
+    assert detected, "the slip of stride 2 was not detected"
+    det_ns = detected[0].detection_stamp.sec * 10**9 + detected[0].detection_stamp.nanosec
+    hs_true_ns = T0_NS + round(walk.heel_strikes[2] * 1e9)
+    assert 0 <= det_ns - hs_true_ns <= 90_000_000
+    assert all(s.in_stance for s in detected if s.detection_stamp == s.header.stamp)
+    kinds = [e.event for e in events]
+    assert kinds.count(GaitEvent.HEEL_STRIKE) == 3
+    status = [st for d in diags for st in d.status if st.name == "slip_detector: left"]
+    assert status, "no diagnostics from slip_detector"
+    keys = {kv.key for kv in status[-1].values}
+    assert {"rate [Hz]", "gating rejects", "time since last sample [s]", "detections"} <= keys
