@@ -196,6 +196,8 @@ class BalanceRecovery:
             and math.isfinite(oth.contact_stamp)
             and now - oth.contact_stamp <= cfg.phase.stale_after
             and math.isfinite(oth.q1 + oth.q2 + leg.q1 + leg.q2)
+            and math.isfinite(oth.stamp)
+            and now - oth.stamp <= cfg.phase.stale_after
         ):
             # other heel in the stance frame: through the common hip of both 2-link limbs
             hip = leg.x_s + hip_offset(leg.q1, leg.q2, cfg.geometry)
@@ -214,7 +216,13 @@ class BalanceRecovery:
         )
         zmp_measured = est.zmp - est.x_s if math.isfinite(est.zmp) else math.nan
         trailing = math.nan
-        if decision.phase == Phase.S3 and math.isfinite(oth.q1 + oth.q2) and est.valid:
+        other_fresh = math.isfinite(oth.stamp) and now - oth.stamp <= cfg.phase.stale_after
+        if (
+            decision.phase == Phase.S3
+            and other_fresh
+            and math.isfinite(oth.q1 + oth.q2)
+            and est.valid
+        ):
             trailing_heel = est.x1 - hip_offset(oth.q1, oth.q2, cfg.geometry)
             trailing = trailing_leg_angle(est.x1, trailing_heel, cfg.controller.pendulum_length)
         phase = decision.phase
