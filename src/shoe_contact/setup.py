@@ -19,6 +19,7 @@ setup(
     entry_points={
         "console_scripts": [
             "shoe_ingest = shoe_contact.shoe_ingest:main",
+            "contact_estimator = shoe_contact.contact_estimator:main",
         ],
     },
 )

@@ -1,0 +1,34 @@
+# contact_estimator, one instance per shoe (namespaces /left and /right). Pass
+# config/shoe_geometry.yaml as a params file too (the contour comes from shoe.contour_x/y).
+/**/contact_estimator:
+  ros__parameters:
+    model: quasi_static            # quasi_static (Algorithm 1) or lugre (Algorithm 2)
+    available_mu: 0.5              # floor friction μ the models assume (Table 2.1: dry 1.05, soap 0.1)
+    cell_size: 0.0075              # [m] beam side c (about 300 loaded beams at mid-stance)
+    contact_force_threshold: 20.0  # [N] F_n below this is swing: MODEL_NONE, empty grids
+    loaded_pressure_fraction: 0.03 # beams under 3 % of the peak pressure are not in contact
+    saturation_pressure: 1.0e6     # [Pa] a cell at or above this is saturated (excluded)
+    dead_cell_frames: 20           # loaded frames a cell may read 0 beside loaded cells
+    dead_cell_neighbour_pressure: 2.0e4   # [Pa]
+    max_bad_cell_fraction: 0.5     # more unusable cells -> no patch (ERROR)
+    max_skew: 0.005                # [s]
+    # normal-load model (2.1)-(2.5)
+    peak_mode: sensor_cop          # or seed (both log-normal modes at the measured peak)
+    sigma_initial: 0.4             # Table 2.1 σ_Heel
+    sigma_smoothing: 0.05
+    legendre_ridge: 0.05
+    # quasi-static beam-spring network (2.6)-(2.11)
+    youngs_modulus: 4.0e6          # [Pa] urethane sole
+    poisson_ratio: 0.49
+    sole_height: 0.005             # [m] h, Table 2.1
+    bending_share_max: 0.5
+    ramp_steps: 1
+    # LuGre/beam network (3.1)-(3.9) on the sole
+    lugre_mu_c_ratio: 0.75         # μ_C / μ_S (Table 3.1: 0.57 / 0.76)
+    lugre_k_total: 2.0e6           # [N/m]
+    lugre_sigma0_total: 2.0e7      # [N/m]
+    lugre_sigma2_total: 1.0        # [N s/m]
+    lugre_v_s: 0.002               # [m/s]
+    lugre_h_max: 0.002             # [s]
+    publish_image: true
+    image_scale: 8

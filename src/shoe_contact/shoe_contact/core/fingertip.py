@@ -1,0 +1,179 @@
+"""The fingertip-like sliding experiment of seed ch. 3.4 (Tables 3.1/3.2, Fig. 3.4-3.8).
+
+A hemispherical urethane specimen (R0 = 65 mm) pressed with F_z = 80 N on a rigid plate; its
+contact patch (radius r = 10 mm) is cut into square beams of side a = 2 mm and height
+h = 22 mm; the top is dragged at ṡ = [8.8e-4; 0] m/s. The normal load (Fig. 3.4) is the
+even fourth-order polynomial of ch. 3.4.2 (x, y in mm), clipped at 0 and scaled to F_z.
+
+Values left open by the garbled Table 3.2, and what is chosen here:
+
+* the row reads "[8.8e-4; 0] 2 80 7.38e4 1e6 2 sqrt(σ0 m) 0.04 0.002" against the header
+  "ṡ α F_z k σ0 σ1 σ2 v_s": ṡ = [8.8e-4; 0] m/s, α = 2, F_z = 80 N, k = 7.38e4 N/m,
+  σ0 = 1e6 N/m, σ1 = 2 sqrt(σ0 m) (critical damping), σ2 = 0.04 N s/m, v_s = 0.002 m/s. The
+  swapped reading (v_s = 0.04 m/s, twenty times the sliding speed) gives no stick-slip at all
+  in the model (steady sliding at μ_S F_z), so it cannot be what produced Fig. 3.5;
+* E (Table 3.1 "2e5" under E[MPa]): 2e5 MPa would be steel; urethane Shore 60A is of order
+  1 MPa, so E = 2e5 Pa (k_e = E h = 4.4e3 N/m) is used;
+* m: the beam mass concentrated at its tip, ρ a^2 h with ρ = 1.04 g/cm^3 (9.2e-5 kg).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from shoe_contact.core.geometry import BeamGrid, FloatArray, spring_stiffness
+from shoe_contact.core.lugre import LugreNetwork, LugreParams
+
+#: Fig. 3.4 fit, f(x, y) = p0 + p2 (x^2 + y^2) + p4 (x^4 + y^4) + p22 x^2 y^2, x, y in mm
+LOAD_POLY = {"p0": 0.8680, "p2": -0.0198, "p22": 2.2498e-4, "p4": 1.1251e-4}
+
+
+@dataclass
+class FingertipSetup:
+    """Tables 3.1 and 3.2 with the choices documented in the module docstring."""
+
+    contact_radius: float = 0.010  # r
+    beam_side: float = 0.002  # a
+    beam_height: float = 0.022  # h
+    youngs_modulus: float = 2.0e5  # [Pa]
+    density: float = 1040.0  # [kg/m^3]
+    mu_s: float = 0.76
+    mu_c: float = 0.57
+    normal_force: float = 80.0
+    sliding_velocity: float = 8.8e-4
+    k_total: float = 7.38e4
+    sigma0_total: float = 1.0e6
+    sigma2_total: float = 0.04
+    v_s: float = 0.002
+    alpha: float = 2.0
+    h_max: float = 1e-3
+    fast_step_factor: float = 0.25
+
+    def grid(self) -> BeamGrid:
+        """Beams of the circular patch."""
+        return BeamGrid.over_disc(self.contact_radius, self.beam_side)
+
+    def normal_load(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        """[N] per beam: Fig. 3.4 polynomial, clipped at 0, scaled to F_z."""
+        xm, ym = x * 1e3, y * 1e3
+        p = LOAD_POLY
+        f = (p["p0"] + p["p2"] * (xm**2 + ym**2) + p["p4"] * (xm**4 + ym**4)
+             + p["p22"] * xm**2 * ym**2)
+        f = np.clip(f, 0.0, None)
+        out: FloatArray = f * (self.normal_force / float(f.sum()))
+        return out
+
+    def build(self) -> tuple[LugreNetwork, FloatArray, FloatArray]:
+        """The network at rest and the beam centres x, y."""
+        g = self.grid()
+        gx, gy = g.centres
+        act = np.flatnonzero(g.inside)
+        loc = -np.ones(g.rows * g.cols, dtype=np.int64)
+        loc[act] = np.arange(act.size)
+        i, j, e = g.neighbour_edges(g.inside)
+        k_e = self.youngs_modulus * self.beam_height
+        stiff = spring_stiffness(act.size, loc[i], loc[j], e, k_e)
+        mass = self.density * self.beam_side**2 * self.beam_height
+        params = LugreParams.from_totals(
+            act.size, mass, self.k_total, self.sigma0_total, self.sigma2_total,
+            self.mu_s, self.mu_c, self.v_s, self.alpha, k_e)
+        x, y = gx[act], gy[act]
+        net = LugreNetwork(stiff, params, self.normal_load(x, y), h_max=self.h_max,
+                           fast_step_factor=self.fast_step_factor)
+        return net, x, y
+
+
+@dataclass
+class FingertipRun:
+    """Recorded signals of one run."""
+
+    t: FloatArray
+    friction: FloatArray  # total F_fx [N]
+    displacement: FloatArray  # s_x [m]
+    slip_fraction: FloatArray
+    x: FloatArray  # beam centres [m]
+    y: FloatArray
+    f_z: FloatArray
+    profile_t: FloatArray  # times of the centre-line profiles
+    profiles: FloatArray  # (T, n_centre) friction f_fx on the y ~ 0 beams [N]
+    profile_x: FloatArray
+    slip_maps: FloatArray  # (T, N) bool as float, at profile_t
+    steps: int = 0
+    cpu_seconds: float = 0.0
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+def run_fingertip(
+    setup: FingertipSetup, duration: float, sample: float = 0.01, profile_every: float = 0.05
+) -> FingertipRun:
+    """Drag the top at ṡ for ``duration`` seconds.
+
+    The total friction is recorded as its mean over every ``sample`` interval (default
+    0.01 s: the 100 Hz force sensor of ch. 3.4), which is what the experiment measured.
+    """
+    import time as _time
+
+    net, x, y = setup.build()
+    sd = np.array([setup.sliding_velocity, 0.0])
+    centre = np.abs(y) <= 0.5 * setup.beam_side + 1e-12
+    order = np.argsort(x[centre])
+    n = int(np.ceil(duration / sample))
+    t = np.zeros(n)
+    fr = np.zeros(n)
+    disp = np.zeros(n)
+    sf = np.zeros(n)
+    prof_t: list[float] = []
+    profs: list[FloatArray] = []
+    maps: list[FloatArray] = []
+    steps = 0
+    every = max(1, round(profile_every / sample))
+    t0 = _time.perf_counter()
+    for k in range(n):
+        t_start = net.time
+        steps += net.advance(sample, sd)
+        slip = net.slipping()
+        t[k] = net.time
+        fr[k] = float(net.take_impulse()[:, 0].sum()) / (net.time - t_start)
+        disp[k] = net.s[0]
+        sf[k] = float(np.mean(slip))
+        if k % every == 0:
+            prof_t.append(net.time)
+            profs.append(net.friction[centre, 0][order].copy())
+            maps.append(slip.astype(float))
+    cpu = _time.perf_counter() - t0
+    return FingertipRun(t, fr, disp, sf, x, y, net.f_z.copy(), np.array(prof_t),
+                        np.array(profs), x[centre][order], np.array(maps), steps, cpu)
+
+
+@dataclass(frozen=True)
+class Oscillation:
+    """Stick-slip cycles of a friction signal."""
+
+    amplitudes: FloatArray  # [N] peak-to-trough drop of every cycle
+    periods: FloatArray  # [s] peak-to-peak
+    peak_times: FloatArray  # [s]
+
+
+def stick_slip_cycles(t: FloatArray, f: FloatArray, min_drop: float = 0.5) -> Oscillation:
+    """Find stick-slip cycles: force peaks followed by a drop of at least ``min_drop`` N."""
+    peaks, _ = find_peaks(f, prominence=min_drop)
+    if peaks.size < 2:
+        return Oscillation(np.zeros(0), np.zeros(0), t[peaks])
+    amps = []
+    for a, b in itertools.pairwise(peaks):
+        amps.append(float(f[a] - f[a:b + 1].min()))
+    return Oscillation(np.array(amps), np.diff(t[peaks]), t[peaks[:-1]])
+
+
+def is_double_peak(profile_x: FloatArray, profile: FloatArray) -> bool:
+    """True when the centre-line friction has its maximum away from the centre with a dip."""
+    if profile.size < 5:
+        return False
+    centre = int(np.argmin(np.abs(profile_x)))
+    left = float(profile[:centre].max()) if centre > 0 else -np.inf
+    right = float(profile[centre + 1:].max()) if centre + 1 < profile.size else -np.inf
+    return bool(min(left, right) > profile[centre] * 1.02)

@@ -1,0 +1,297 @@
+"""LuGre/beam network model of a soft-solid contact (seed ch. 3, (3.1)-(3.9), Algorithm 2).
+
+State of beam i (tip mass m, clamped to the rigid top that moves by s): tip displacement u_i
+and velocity v_i (2D, from rest, so the bending deflection is l_i = u_i - s), bristle
+deflection z_i (δ_i of (3.7)). Forces on the tip:
+
+* bending (3.3): f_b^i = -k_b^i (u_i - s), k_b^i = k_b / N (the measured total stiffness);
+* neighbour springs (3.4)-(3.6): f_e = -K u with the sparse spring operator K, k_e = E h;
+* LuGre friction (3.7)-(3.8): ż_i = v_i - c_i z_i, c_i = σ0^i |v_i| / (g(|v_i|) f_z^i),
+  f_f^i = σ0^i z_i + σ1^i ż_i + σ2^i v_i, g(v) = μ_C + (μ_S - μ_C) exp(-(v/v_s)^α),
+  σ_j^i = σ_j / N;
+* motion (3.1): m v̇_i = f_b^i + f_e^i - f_f^i.
+
+Integrator (replaces the forward Euler of Algorithm 2, whose step would have to stay below
+2/ω_max with ω_max ~ 1e4 rad/s here): Lie splitting per step h of
+(1) the bristle relaxation ż = -c z with c frozen over the step, solved exactly
+    (z <- z e^{-c h}, v <- v + σ1 (z_old - z_new) / m, the σ1 c z part of the friction), and
+(2) the remaining linear system (bending, springs, bristle stiffness σ0, damping σ1 + σ2)
+    by backward Euler:
+    [(m + h(σ1+σ2) + h^2(k_b+σ0)) I + h^2 K] v' = m v - h(k_b(u - s') + K u + σ0 z).
+Both parts are unconditionally stable, so the step only follows accuracy: h_max while the
+patch sticks, h_fast = 2 ζ / ω_max (ω_max^2 = (k_b + σ0 + λ_max(K)) / m, ζ = ``fast_step_factor``)
+while loaded beams slide faster than ``fast_velocity``. The linear solve uses the
+eigen-decomposition of K once (all beams share m, k_b, σ), so any h costs two dense
+mat-vecs; large networks fall back to a cached sparse LU per step size.
+
+Stick/slip (Remark 3.1): |f_f^i| < μ_C f_z^i -> stick; otherwise slip if d|f_f^i|/dt <= 0,
+stick if it still grows. Magnitudes are used instead of per-axis components so that a beam
+loaded along a diagonal is classified like one loaded along an axis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from shoe_contact.core.errors import ModelParameterError
+from shoe_contact.core.geometry import BoolArray, FloatArray
+
+_DENSE_LIMIT = 800  # dofs up to which K is eigen-decomposed
+
+
+@dataclass(frozen=True)
+class LugreParams:
+    """Per-beam parameters of the LuGre/beam network (totals divided by N, ch. 3.2)."""
+
+    mass: float  # [kg] tip mass m of one beam
+    k_b: float  # [N/m] bending stiffness of one beam
+    sigma0: float  # [N/m] bristle stiffness of one beam
+    sigma1: float  # [N s/m] micro-damping of one beam
+    sigma2: float  # [N s/m] viscous friction of one beam
+    mu_s: float
+    mu_c: float
+    v_s: float  # [m/s] Stribeck velocity
+    alpha: float  # Stribeck exponent
+    k_e: float  # [N/m] neighbour spring E h
+
+    @classmethod
+    def from_totals(
+        cls,
+        n_beams: int,
+        mass: float,
+        k_total: float,
+        sigma0_total: float,
+        sigma2_total: float,
+        mu_s: float,
+        mu_c: float,
+        v_s: float,
+        alpha: float,
+        k_e: float,
+        sigma1_total: float | None = None,
+    ) -> LugreParams:
+        """Split lumped coefficients over N beams; σ1 defaults to critical damping 2 sqrt(σ0 m)."""
+        n = float(n_beams)
+        s0 = sigma0_total / n
+        s1 = 2.0 * np.sqrt(s0 * mass) if sigma1_total is None else sigma1_total / n
+        p = cls(mass, k_total / n, s0, float(s1), sigma2_total / n, mu_s, mu_c, v_s, alpha, k_e)
+        err = p.validate()
+        if err:
+            raise ModelParameterError(err)
+        return p
+
+    def validate(self) -> str | None:
+        """Return an error message, or None when valid."""
+        positive = {"mass": self.mass, "k_b": self.k_b, "sigma0": self.sigma0, "v_s": self.v_s,
+                    "alpha": self.alpha}
+        for name, val in positive.items():
+            if not (np.isfinite(val) and val > 0.0):
+                return f"LuGre {name} must be > 0, got {val}"
+        for name, val in {"sigma1": self.sigma1, "sigma2": self.sigma2, "k_e": self.k_e}.items():
+            if not (np.isfinite(val) and val >= 0.0):
+                return f"LuGre {name} must be >= 0, got {val}"
+        if not 0.0 < self.mu_c <= self.mu_s:
+            return f"need 0 < mu_C <= mu_S, got mu_C={self.mu_c}, mu_S={self.mu_s}"
+        return None
+
+
+def stribeck(speed: FloatArray, p: LugreParams) -> FloatArray:
+    """g(|v|) of (3.8)."""
+    out: FloatArray = p.mu_c + (p.mu_s - p.mu_c) * np.exp(-((speed / p.v_s) ** p.alpha))
+    return out
+
+
+def classify_stick_slip(
+    friction: FloatArray, friction_prev: FloatArray, f_z: FloatArray, mu_c: float,
+    rel_tol: float = 1e-6,
+) -> BoolArray:
+    """Remark 3.1: True where a beam slips (|f| >= μ_C f_z and |f| no longer growing)."""
+    mag = np.linalg.norm(friction, axis=1)
+    prev = np.linalg.norm(friction_prev, axis=1)
+    kinetic = mag >= mu_c * f_z
+    growing = mag - prev > rel_tol * np.maximum(mu_c * f_z, 1e-12)
+    out: BoolArray = kinetic & ~growing
+    return out
+
+
+class LugreNetwork:
+    """Algorithm 2 for N beams joined by the spring operator K."""
+
+    def __init__(
+        self,
+        stiffness: sp.csr_matrix,
+        params: LugreParams,
+        f_z: FloatArray,
+        h_max: float = 1e-3,
+        fast_step_factor: float = 0.5,
+        fast_velocity: float | None = None,
+    ) -> None:
+        """Create the network at rest.
+
+        Args:
+            stiffness: 2N x 2N spring operator built with ``params.k_e``.
+            params: per-beam parameters.
+            f_z: (N,) [N] normal load of every beam (> 0).
+            h_max: [s] step while the patch sticks.
+            fast_step_factor: ζ of h_fast = 2 ζ / ω_max while beams slide.
+            fast_velocity: [m/s] tip sliding speed above which a loaded beam counts as
+                sliding (default 0.2 v_s, well inside the Stribeck drop).
+        """
+        err = params.validate()
+        if err:
+            raise ModelParameterError(err)
+        fast_velocity = 0.2 * params.v_s if fast_velocity is None else fast_velocity
+        if not (0.0 < h_max <= 0.1 and 0.0 < fast_step_factor <= 1.0 and fast_velocity > 0.0):
+            raise ModelParameterError("need 0 < h_max <= 0.1 s, 0 < fast_step_factor <= 1, "
+                                      "fast_velocity > 0")
+        self.p = params
+        self.K = stiffness.tocsr()
+        self.n = self.K.shape[0] // 2
+        self.f_z = np.zeros(self.n)
+        self.set_normal_load(f_z)
+        self.u = np.zeros((self.n, 2))
+        self.v = np.zeros((self.n, 2))
+        self.z = np.zeros((self.n, 2))
+        self.s = np.zeros(2)
+        self.time = 0.0
+        self.friction = np.zeros((self.n, 2))
+        self.friction_prev = np.zeros((self.n, 2))
+        #: ∫ f_f dt of every beam since the last ``take_impulse`` (for sensor-like averages)
+        self.impulse = np.zeros((self.n, 2))
+        self._dense = 2 * self.n <= _DENSE_LIMIT
+        self._k_op: sp.csr_matrix | FloatArray = self.K
+        if self._dense:
+            self._k_op = self.K.toarray()
+            lam, q = np.linalg.eigh(self._k_op)
+            self._lam = np.clip(lam, 0.0, None)
+            self._q = q
+            lam_max = float(self._lam.max()) if lam.size else 0.0
+        else:
+            lam_max = float(spla.eigsh(self.K, k=1, which="LA", return_eigenvectors=False)[0])
+            self._lu: dict[float, spla.SuperLU] = {}
+        p = params
+        self.omega_max = float(np.sqrt((p.k_b + p.sigma0 + lam_max) / p.mass))
+        self.h_max = h_max
+        self.h_fast = min(h_max, 2.0 * fast_step_factor / self.omega_max)
+        self.fast_velocity = fast_velocity
+        self.theta_fast = 1.0
+
+    def set_normal_load(self, f_z: FloatArray) -> None:
+        """Update the per-beam normal load (floored at a tiny positive value)."""
+        f = np.asarray(f_z, dtype=float)
+        if f.shape != (self.n,) or not np.all(np.isfinite(f)):
+            raise ModelParameterError(f"need {self.n} finite normal loads")
+        self.f_z = np.maximum(f, 1e-9 * max(float(np.max(f)), 1e-9))
+        self._weight = self.f_z / float(np.max(self.f_z))
+        self._s0_over_fz = self.p.sigma0 / self.f_z
+        self._s1_over_m = self.p.sigma1 / self.p.mass
+
+    def _solve(self, rhs: FloatArray, h: float) -> FloatArray:
+        """Solve [(m + h(σ1+σ2) + h^2(k_b+σ0)) I + h^2 K] x = rhs (h already scaled by θ)."""
+        p = self.p
+        diag = p.mass + h * (p.sigma1 + p.sigma2) + h * h * (p.k_b + p.sigma0)
+        if self._dense:
+            out: FloatArray = self._q @ ((self._q.T @ rhs) / (diag + h * h * self._lam))
+            return out
+        key = round(h, 12)
+        lu = self._lu.get(key)
+        if lu is None:
+            a = (sp.identity(2 * self.n, format="csc") * diag + (h * h) * self.K).tocsc()
+            lu = spla.splu(a)
+            if len(self._lu) > 8:
+                self._lu.clear()
+            self._lu[key] = lu
+        sol: FloatArray = lu.solve(rhs)
+        return sol
+
+    def _relax(self, h: float) -> None:
+        """Exact bristle relaxation ż = -c z over h, c frozen; the σ1 c z kick on v."""
+        p = self.p
+        v = self.v
+        speed = np.hypot(v[:, 0], v[:, 1])
+        if p.alpha == 2.0:
+            r = speed / p.v_s
+            g = p.mu_c + (p.mu_s - p.mu_c) * np.exp(-(r * r))
+        else:
+            g = stribeck(speed, p)
+        decay = np.exp(-(self._s0_over_fz * h) * speed / g)[:, None]
+        z_new = self.z * decay
+        self.v = v + self._s1_over_m * (self.z - z_new)
+        self.z = z_new
+
+    def step(self, h: float, s_dot: FloatArray, theta: float = 1.0) -> None:
+        """Advance by h with the top moving at ``s_dot`` (2,) [m/s].
+
+        ``theta`` = 1: backward Euler (L-stable); 0.5: trapezoidal with Strang splitting.
+        """
+        p = self.p
+        z_start = self.z
+        sd = np.asarray(s_dot, dtype=float)
+        self._relax(0.5 * h if theta < 1.0 else h)
+        u, v, z = self.u, self.v, self.z
+        s_new = self.s + h * sd
+        ku = self._k_apply(u)
+        f0_new = -p.k_b * (u - s_new) - ku - p.sigma0 * z
+        rhs = p.mass * v + (h * theta) * f0_new
+        if theta < 1.0:
+            f0_old = -p.k_b * (u - self.s) - ku - p.sigma0 * z - (p.sigma1 + p.sigma2) * v
+            dv = (p.k_b + p.sigma0) * v + self._k_apply(v)
+            rhs = rhs - (h * h * theta * (1.0 - theta)) * dv + (h * (1.0 - theta)) * f0_old
+        v_new = self._solve(rhs.ravel(), h * theta).reshape(-1, 2)
+        v_mid = v_new if theta == 1.0 else theta * v_new + (1.0 - theta) * v
+        self.u = u + h * v_mid
+        self.z = z + h * v_mid
+        self.v = v_new
+        self.s = s_new
+        if theta < 1.0:
+            self._relax(0.5 * h)
+        self.friction_prev = self.friction
+        self.friction = p.sigma0 * self.z + (p.sigma1 / h) * (self.z - z_start) + p.sigma2 * self.v
+        self.impulse += h * self.friction
+        self.time += h
+
+    def _k_apply(self, w: FloatArray) -> FloatArray:
+        out: FloatArray = (self._k_op @ w.ravel()).reshape(-1, 2)
+        return out
+
+    def choose_step(self) -> float:
+        """h_fast while loaded beams slide on the floor, else h_max."""
+        speed = np.linalg.norm(self.v, axis=1)
+        fast = float(np.max(speed * self._weight)) > self.fast_velocity
+        return self.h_fast if fast else self.h_max
+
+    def advance(self, duration: float, s_dot: FloatArray) -> int:
+        """Integrate for ``duration`` seconds with adaptive steps; returns the step count."""
+        end = self.time + duration
+        steps = 0
+        while self.time < end - 1e-12:
+            h = self.choose_step()
+            theta = self.theta_fast if h < self.h_max else 1.0
+            self.step(min(h, end - self.time), s_dot, theta)
+            steps += 1
+        return steps
+
+    def take_impulse(self) -> FloatArray:
+        """Return ∫ f_f dt per beam since the last call and reset it."""
+        out = self.impulse
+        self.impulse = np.zeros((self.n, 2))
+        return out
+
+    def slipping(self) -> BoolArray:
+        """Per-beam slip state by Remark 3.1."""
+        return classify_stick_slip(self.friction, self.friction_prev, self.f_z, self.p.mu_c)
+
+    @property
+    def total_friction(self) -> FloatArray:
+        """[N] Σ f_f^i (floor on the patch is minus this)."""
+        out: FloatArray = self.friction.sum(axis=0)
+        return out
+
+    @property
+    def deformation(self) -> FloatArray:
+        """[m] bending deflection l_i = u_i - s of every beam."""
+        out: FloatArray = self.u - self.s[None, :]
+        return out
