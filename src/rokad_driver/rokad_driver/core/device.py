@@ -16,6 +16,8 @@ and the two bodies obey (semi-implicit Euler, 1 kHz like the MyRIO of ch. 6.7)
     J_m qdd_m = K_t i - b_m qd_m - tau_s / N
     I_k thdd  = tau_s + m l g sin(alpha - theta) - b_k thd + tau_stop + tau_human
 
+    tau_human = tau_ext - K_h (theta - theta_h)   (wearer's joint stiffness, 0 by default)
+
 with alpha the thigh inclination from the vertical (0 = standing), m l the shank+foot mass
 moment and I_k its inertia about the knee (from the subject profile), tau_stop the two
 mechanical stoppers at 0 and 120 deg (stiff spring-dampers). Motor inertia, torque constant,
@@ -102,6 +104,8 @@ class DeviceParams:
     load_mass_moment: float = 1.118
     thigh_inclination: float = 0.0
     knee_damping: float = 1.0
+    human_stiffness: float = 0.0
+    human_rest_angle: float = math.radians(10.0)
     stop_stiffness: float = 3000.0
     stop_damping: float = 30.0
     clutch_engage_delay: float = 0.030
@@ -419,8 +423,8 @@ class RokadDevice:
         elif self.theta > KNEE_MAX:
             tau_stop = -p.stop_stiffness * (self.theta - KNEE_MAX) - p.stop_damping * self.omega
         tau_g = p.load_mass_moment * p.gravity * math.sin(p.thigh_inclination - self.theta)
-        acc_k = (tau_s + tau_g - p.knee_damping * self.omega + tau_stop
-                 + self.human_torque) / p.load_inertia
+        tau_h = self.human_torque - p.human_stiffness * (self.theta - p.human_rest_angle)
+        acc_k = (tau_s + tau_g - p.knee_damping * self.omega + tau_stop + tau_h) / p.load_inertia
         self.w_m += acc_m * p.dt
         self.q_m += self.w_m * p.dt
         self.omega += acc_k * p.dt

@@ -2,7 +2,7 @@
 
 States (RokadState.STATE_*)::
 
-    DISARMED --arm--> ARMED --valid IMPEDANCE command--> ASSISTING
+    DISARMED --arm--> ARMED --valid IMPEDANCE command, device ARMED--> ASSISTING
         ^               |  ^------ command stale / DISENGAGED ---'
         |-- disarm -----'
     any --fault--> FAULT --clear_fault--> DISARMED
@@ -34,6 +34,7 @@ class SafetyConfig:
     status_timeout: float = 0.05
     heartbeat_timeout: float = 0.3
     clear_fault_window: float = 0.1
+    arm_handshake_timeout: float = 0.2
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,7 @@ class HostSafety:
         self.device_state = RokadStateId.DISARMED
         self.device_faults = Fault.NONE
         self.clear_until = -1.0
+        self.armed_at: float | None = None
 
     # -------------------------------------------------------------- helpers
     @property
@@ -110,6 +112,7 @@ class HostSafety:
             return Transition(False, f"device in {self.device_state.name} "
                               f"({fault_names(self.device_faults)}): call clear_fault", self.state)
         self._goto(RokadStateId.ARMED, now, f"armed: {reason}" if reason else "armed")
+        self.armed_at = now
         return Transition(True, "armed", self.state)
 
     def disarm(self, now: float, reason: str = "") -> Transition:
@@ -209,7 +212,14 @@ class HostSafety:
             self.warnings |= Fault.STALE_COMMAND
         else:
             self.warnings &= ~Fault.STALE_COMMAND
-        if self.state == RokadStateId.ARMED and assist_requested:
+        device_armed = self.device_state in (RokadStateId.ARMED, RokadStateId.ASSISTING)
+        if (self.armed and not device_armed and self.armed_at is not None
+                and now - self.armed_at > self.config.arm_handshake_timeout):
+            self.fault(now, Fault.DEVICE,
+                       f"device did not follow the arm request (reports "
+                       f"{self.device_state.name}, {fault_names(self.device_faults)})")
+        if self.state == RokadStateId.ARMED and assist_requested and device_armed:
+            # handshake: assist only once the device reports ARMED (it arms at zero setpoint)
             self._goto(RokadStateId.ASSISTING, now, "assist")
         elif self.state == RokadStateId.ASSISTING and not assist_requested:
             why = "stale AssistCommand" if command_stale else "assist released (DISENGAGED)"
