@@ -72,8 +72,9 @@ def raw_command(a: Action, counter: int) -> can.Message:
                        data=CMD.encode(sig, scaling=False, strict=False))
 
 
-def check_step(d: RokadDevice, omega_before: float, was_over_speed: bool,
-               was_over_torque: bool) -> None:
+def check_step(d: RokadDevice, theta_before: float, omega_before: float,
+               was_over_speed: bool, was_over_torque: bool) -> None:
+    """Limits after one firmware step; guards are judged on the state the firmware saw."""
     applied = d.applied_torque
     assert abs(applied) <= TORQUE_MAX + 1e-9
     if d.cmd is not None:
@@ -85,9 +86,9 @@ def check_step(d: RokadDevice, omega_before: float, was_over_speed: bool,
         assert d.time - d.last_cmd_time <= d.p.command_timeout + 1e-9
     if d.state != RokadStateId.ASSISTING:
         assert d.current == 0.0 and applied == 0.0
-    if d.theta > KNEE_MAX:
-        assert applied <= 0.0
-    if d.theta < KNEE_MIN:
+    if theta_before >= KNEE_MAX:
+        assert applied <= 0.0  # never pushes further into a stop
+    if theta_before <= KNEE_MIN:
         assert applied >= 0.0
     if abs(omega_before) >= VELOCITY_MAX:
         # never pushes in the direction of motion above 360 deg/s (velocity the firmware saw)
@@ -120,8 +121,8 @@ def test_device_never_exceeds_limits(seq: list[Action], start: float,
             for _ in range(a.gap_ms if i == 0 else min(a.gap_ms, 3)):
                 over_speed = d.clutch == ClutchState.ENGAGED and abs(d.omega) > VELOCITY_TRIP
                 over_torque = abs(d.spring_torque) > TORQUE_TRIP
-                omega = d.omega
+                theta, omega = d.theta, d.omega
                 d.step()
-                check_step(d, omega, over_speed, over_torque)
+                check_step(d, theta, omega, over_speed, over_torque)
     assert d.telemetry.max_applied_torque <= TORQUE_MAX + 1e-9
     assert d.telemetry.max_current <= d.p.max_current + 1e-9
