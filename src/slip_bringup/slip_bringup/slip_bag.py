@@ -85,6 +85,49 @@ class _StopFlag:
         signal.signal(signal.SIGTERM, handler)
 
 
+_FASTDDS_WRITER_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <data_writer profile_name="slip_bag_default_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>{nanosec}</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
+</profiles>
+"""
+
+
+def _fast_heartbeats(period_s: float) -> None:
+    """Shorten Fast DDS writer heartbeats (default 3 s) for this process only.
+
+    Reliable readers acknowledge on heartbeats, so ``wait_for_all_acked`` (end of play)
+    otherwise takes up to 3 s. Skipped when the user set a Fast DDS profiles file or another
+    RMW implementation.
+    """
+    import os
+    import tempfile
+
+    if os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") not in (
+        "rmw_fastrtps_cpp", "rmw_fastrtps_dynamic_cpp"
+    ):
+        return
+    if os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") or os.environ.get(
+        "FASTDDS_DEFAULT_PROFILES_FILE"
+    ):
+        return
+    fd, name = tempfile.mkstemp(prefix="slip_bag_fastdds_", suffix=".xml")
+    with os.fdopen(fd, "w") as f:
+        f.write(_FASTDDS_WRITER_PROFILE.format(nanosec=int(period_s * NS_PER_S)))
+    os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = name
+    import atexit
+    import contextlib
+
+    def remove() -> None:
+        with contextlib.suppress(OSError):
+            os.unlink(name)
+
+    atexit.register(remove)
+
+
 def _init_rclpy(ros_args: list[str]) -> Any:
     import rclpy
     from rclpy.signals import SignalHandlerOptions
@@ -169,6 +212,7 @@ def _make_recorder(
     flush_period_s: float,
 ) -> Any:
     from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+    from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
     from rclpy.qos import (
         DurabilityPolicy,
@@ -189,8 +233,12 @@ def _make_recorder(
             self.lock = threading.Lock()
             self.errors: list[str] = []
             self.last_write = time.monotonic()
-            self.create_timer(0.1, self.discover, callback_group=self.graph_group)
-            self.create_timer(flush_period_s, writer.flush, callback_group=self.graph_group)
+            # steady clock: with use_sim_time these must run before /clock starts
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(0.1, self.discover, callback_group=self.graph_group, clock=steady)
+            self.create_timer(
+                flush_period_s, writer.flush, callback_group=self.graph_group, clock=steady
+            )
             self.discover()
 
         def discover(self) -> None:
@@ -431,6 +479,8 @@ def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
     from rclpy.executors import MultiThreadedExecutor
     from rclpy.node import Node
 
+    _fast_heartbeats(0.02)
+    t_init = time.monotonic()
     context = _init_rclpy(ros_args)
     node = Node("slip_bag", context=context)
     qos = _play_qos(args)
@@ -474,6 +524,8 @@ def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
                          + ", ".join(f"{t} {v}" for t, v in sorted(missing.items())))
                     return 3
                 stop.event.wait(0.01)
+            if not args.quiet:
+                _log(f"subscribers matched {time.monotonic() - t_init:.2f} s after start-up")
             if args.settle > 0:
                 stop.event.wait(args.settle)
         start_ns = reader.start_ns + int(args.start_offset * NS_PER_S)

@@ -472,3 +472,68 @@ def test_dynamic_decoding_matches_installed_class(tmp_path):
         assert b.heel.angular_velocity.z == a.heel.angular_velocity.z
         assert b.thigh_proximal.stamp.nanosec == a.thigh_proximal.stamp.nanosec
         assert b.header.frame_id == a.header.frame_id
+
+
+# ---------------------------------------------------------------------------------------------
+# Every contract type: schema builds, installed and dynamic decoding agree
+# ---------------------------------------------------------------------------------------------
+
+
+def _all_msg_types() -> list[str]:
+    share = Path(get_package_share_directory("slip_msgs")) / "msg"
+    names = sorted(p.stem for p in share.glob("*.msg"))
+    return [f"slip_msgs/msg/{n}" for n in names] + [
+        "geometry_msgs/msg/WrenchStamped",
+        "sensor_msgs/msg/Imu",
+        "sensor_msgs/msg/JointState",
+        "diagnostic_msgs/msg/DiagnosticArray",
+        "rosgraph_msgs/msg/Clock",
+    ]
+
+
+def _field_values(obj, depth=0):
+    """Flatten a message (installed or dynamic) into comparable leaf values."""
+    if depth > 10:
+        return obj
+    if hasattr(obj, "get_fields_and_field_types"):
+        fields = obj.get_fields_and_field_types()
+        return {k: _field_values(getattr(obj, k), depth + 1) for k in fields}
+    if hasattr(obj, "__slots__") and not isinstance(obj, (str, bytes)):
+        return {k.lstrip("_"): _field_values(getattr(obj, k.lstrip("_")), depth + 1)
+                for k in obj.__slots__ if k.lstrip("_")}
+    if isinstance(obj, (list, tuple)) or type(obj).__name__ == "ndarray" or (
+        hasattr(obj, "tolist") and not isinstance(obj, (int, float))
+    ):
+        seq = obj.tolist() if hasattr(obj, "tolist") else list(obj)
+        return [_field_values(x, depth + 1) for x in seq]
+    if isinstance(obj, bytes):
+        return list(obj)
+    return obj
+
+
+@pytest.mark.parametrize("type_name", _all_msg_types())
+def test_every_type_round_trips_installed_and_dynamic(tmp_path, type_name):
+    import importlib
+
+    pkg, ns, name = type_name.split("/")
+    cls = getattr(importlib.import_module(f"{pkg}.{ns}"), name)
+    msg = cls()
+    # fill a few fields generically so that the payload is not all zeros
+    for field, ftype in msg.get_fields_and_field_types().items():
+        if ftype in ("float64", "float32"):
+            setattr(msg, field, 1.25)
+        elif ftype in ("uint32", "int32", "uint8", "int64", "uint16", "int8", "uint64"):
+            setattr(msg, field, 3)
+        elif ftype == "string":
+            setattr(msg, field, "x")
+        elif ftype.startswith("sequence<float") and "," not in ftype:
+            setattr(msg, field, [0.5, -2.0])
+    p = tmp_path / "t.mcap"
+    with BagWriter(p) as bag:
+        bag.write("/t", msg, 42)
+    text = BagReader(p).schema_text("/t")
+    assert text == message_definition(type_name)
+    (installed,) = [m.msg for m in BagReader(p).messages()]
+    (dynamic,) = [m.msg for m in BagReader(p, decode="dynamic").messages()]
+    assert installed == msg
+    assert _field_values(dynamic) == _field_values(installed)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -137,22 +138,23 @@ def _make_bag(path: Path, n: int = 300, period_ns: int = 1_000_000) -> dict[str,
     return out
 
 
-def test_info_cli_reports_topics_and_damage(tmp_path):
+def test_info_cli_reports_topics_and_damage(tmp_path, capsys):
+    from slip_bringup.slip_bag import main
+
     bag = tmp_path / "b.mcap"
     _make_bag(bag)
-    res = subprocess.run([*CLI, "info", str(bag)], capture_output=True, text=True, timeout=30)
-    assert res.returncode == 0, res.stderr
-    assert "/left/imu/leg" in res.stdout and "slip_msgs/msg/LegImu" in res.stdout
-    assert "1000.00 Hz" in res.stdout and "Damage:     none" in res.stdout
+    assert main(["info", str(bag), "-q"]) == 0
+    out = capsys.readouterr().out
+    assert "/left/imu/leg" in out and "slip_msgs/msg/LegImu" in out
+    assert "1000.00 Hz" in out and "Damage:     none" in out and "n: 300" in out
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(bag.read_bytes()[: bag.stat().st_size // 2])
-    res = subprocess.run([*CLI, "info", str(cut)], capture_output=True, text=True, timeout=30)
-    assert res.returncode == 1
-    assert "Damage:     no footer" in res.stdout
+    assert main(["info", str(cut), "-q"]) == 1
+    assert "Damage:     no footer" in capsys.readouterr().out
     bad = tmp_path / "bad.mcap"
     bad.write_text("not a bag")
-    res = subprocess.run([*CLI, "info", str(bad)], capture_output=True, text=True, timeout=30)
-    assert res.returncode == 2 and "not an MCAP file" in res.stderr
+    assert main(["info", str(bad)]) == 2
+    assert "not an MCAP file" in capsys.readouterr().err
     res = subprocess.run([*CLI, "--help"], capture_output=True, text=True, timeout=30)
     assert res.returncode == 0 and "play" in res.stdout and "record" in res.stdout
 
@@ -242,3 +244,36 @@ def test_play_times_out_without_subscribers(tmp_path, ros_env):
     )
     assert res.returncode == 3
     assert "did not match" in res.stderr and "/left/imu/heel 0/1" in res.stderr
+
+
+@pytest.mark.ros
+def test_killed_sim_time_recorder_leaves_readable_file(tmp_path, ros_env):
+    bag = tmp_path / "in.mcap"
+    expected = _make_bag(bag, n=250, period_ns=4_000_000)  # 1 s of bag time
+    heel = list(BagReader(bag).messages(["/left/imu/heel"]))
+    out = tmp_path / "killed.mcap"
+    recorder = subprocess.Popen(
+        [*CLI, "record", "-o", str(out), "/left/imu/heel", "--flush-period", "0.2",
+         "--ros-args", "-p", "use_sim_time:=true"],
+        env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        # /clock=1: the recorder's time source subscribes /clock; heel: its raw subscription
+        play = subprocess.run(
+            [*CLI, "play", str(bag), "-q", "--clock", "100", "--topics", "/left/imu/heel",
+             "--wait-for", "/clock=1", "--wait-for", "/left/imu/heel=1", "--wait-timeout", "30"],
+            env=ros_env, capture_output=True, text=True, timeout=60,
+        )
+        assert play.returncode == 0, play.stderr
+        time.sleep(1.0)  # > flush period, and the recorder has drained its reader
+    finally:
+        recorder.kill()  # SIGKILL: no clean close, no summary
+        recorder.communicate(timeout=30)
+    assert recorder.returncode == -signal.SIGKILL
+    rec = BagReader(out)
+    assert rec.damage is not None and "footer" in rec.damage
+    got = list(rec.messages(["/left/imu/heel"]))
+    assert [m.data for m in got] == expected["/left/imu/heel"]
+    # sim time: log time = latest /clock (100 Hz, playback time) at reception, in bag time
+    for m, orig in zip(got, heel, strict=True):
+        assert -30_000_000 <= m.log_time_ns - orig.log_time_ns <= 15_000_000
