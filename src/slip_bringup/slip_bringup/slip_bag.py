@@ -372,6 +372,10 @@ def cmd_record(args: argparse.Namespace, ros_args: list[str]) -> int:
 
         rclpy.try_shutdown(context=context)
         writer.close()
+    if node is not None and args.topics:
+        never = [t for t in args.topics if t not in node.subscribed]
+        if never:
+            _log(f"warning: never appeared (nothing recorded): {', '.join(never)}")
     counts = writer.counts
     total = sum(counts.values())
     print(f"[slip_bag] recorded {total} messages on {len(counts)} topics to {out}")
