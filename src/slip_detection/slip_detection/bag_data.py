@@ -4,7 +4,8 @@ Sources, in order: ``/{side}/imu/leg`` (slip_msgs/LegImu, as imu_ingest publishe
 five raw ``/{side}/imu/<name>`` sensor_msgs/Imu topics (gait_sim and drivers), rotated into
 the LegImu segment frames with the lead's mounting rotation
 (:func:`slip_detection.core.imu_alignment.mounting_rotation`, axes from
-``config/imu_ingest.yaml`` or the defaults there) and matched by stamp. Ground truth (gait_sim
+``config/imu_ingest.yaml`` or the defaults there) and grouped by bag log time (the sample
+instant; the header stamps of simulated sensors carry jitter). Ground truth (gait_sim
 bags): ``/ground_truth/{side}/slip`` and ``/ground_truth/{side}/gait_event``.
 
 Bags are read with :class:`slip_bringup.bag_io.BagReader`.
@@ -84,7 +85,6 @@ def _stamp_ns(stamp: Any) -> int:
 
 def load_leg(
     bag_path: str | Path, side: str, mounting_file: str | Path | None = None,
-    tolerance_ns: int = 500_000,
 ) -> LegData:
     """Read one leg of a bag.
 
@@ -111,30 +111,23 @@ def load_leg(
         source = "raw sensor_msgs/Imu"
         axes = load_mounting(mounting_file)[side]
         rot = {n: mounting_rotation(n, side, axes[n]).tolist() for n in IMU_NAMES}
-        per: dict[str, list[tuple[int, tuple[float, ...]]]] = {n: [] for n in IMU_NAMES}
+        # group the five sensors by bag log time (one sample instant per log time, as a
+        # recorder or gait_sim writes them); header stamps carry per-sensor jitter
+        frames: dict[int, dict[str, tuple[int, tuple[float, ...]]]] = {}
         name_of = dict(zip(raw_topics, IMU_NAMES, strict=True))
         for rec in reader.messages(topics=raw_topics):
             stamp, (wx, wy, wz, ax, ay, az) = read_imu(rec.data)
-            r = rot[name_of[rec.topic]]
-            per[name_of[rec.topic]].append((stamp, rotate(r, wx, wy, wz) + rotate(r, ax, ay, az)))
-        ref = per["heel"]
-        idx = {n: 0 for n in IMU_NAMES}
-        for stamp, _ in ref:
-            frame: list[tuple[int, tuple[float, ...]]] = []
-            for n in IMU_NAMES:
-                lst = per[n]
-                i = idx[n]
-                while i + 1 < len(lst) and abs(lst[i + 1][0] - stamp) <= abs(lst[i][0] - stamp):
-                    i += 1
-                idx[n] = i
-                if not lst or abs(lst[i][0] - stamp) > tolerance_ns:
-                    frame = []
-                    break
-                frame.append(lst[i])
-            if frame:
-                stamps.append(stamp)
-                s = leg_sample(0.0, frame)
-                rows.append([getattr(s, c) for c in COLUMNS])
+            name = name_of[rec.topic]
+            r = rot[name]
+            frames.setdefault(rec.log_time_ns, {})[name] = (
+                stamp, rotate(r, wx, wy, wz) + rotate(r, ax, ay, az))
+        for log_ns in sorted(frames):
+            frame = frames[log_ns]
+            if len(frame) != len(IMU_NAMES):
+                continue  # a sensor dropped this sample: the frame is incomplete
+            stamps.append(log_ns)
+            s = leg_sample(0.0, [frame[n] for n in IMU_NAMES])
+            rows.append([getattr(s, c) for c in COLUMNS])
     else:
         raise ValueError(
             f"{bag_path}: no {leg_topic} and not all of {raw_topics}; topics: {sorted(topics)}")
