@@ -20,7 +20,7 @@
       nominal_single_stance: 0.4   # [s]
       min_time_to_go: 0.02         # [s]
       pendulum_length: 0.0         # [m] L_p, 0 = z_c
-      toe_off_heel_velocity: 3.0   # [m/s] x_h' of ch. 6.4
+      toe_off_heel_velocity: 2.0   # [m/s] x_h' of ch. 6.4 (heel just after toe-off)
       default_trailing_angle_deg: -20.0
       max_slip_duration: 1.0       # [s]
     phase:

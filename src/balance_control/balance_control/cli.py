@@ -94,6 +94,37 @@ def plot_result(result: StudyResult, path: Path) -> None:
     plt.close(fig)
 
 
+def plot_overview(results: list[StudyResult], path: Path) -> None:
+    """Fig. 6.8-like overview: x1, x_s and xi of every case side by side."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(
+        2, len(results), figsize=(3.2 * len(results), 5.5), sharex=True, squeeze=False
+    )
+    for col, r in enumerate(results):
+        top, bottom = axes[0][col], axes[1][col]
+        top.plot(r.t, r.x1, label="x1")
+        top.plot(r.t, r.x_s, label="x_s")
+        bottom.plot(r.t, r.xi, color="C2", label="xi")
+        bottom.axhline(0.0, color="k", lw=0.5)
+        for te, _name in r.events[1:]:
+            top.axvline(te, color="grey", lw=0.5, ls="--")
+            bottom.axvline(te, color="grey", lw=0.5, ls="--")
+        outcome = "FALL" if r.fell else ("stop" if r.stopped else "recovered")
+        top.set_title(f"{r.scenario.name}\n{outcome}", fontsize=8)
+        bottom.set_xlabel("t [s]")
+        if col == 0:
+            top.set_ylabel("[m]")
+            bottom.set_ylabel("xi [m]")
+            top.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def run_study(out: Path, values: dict[str, Any]) -> list[dict[str, Any]]:
     """Run all scenarios, write plots and summary.json, return the summaries."""
     error = validate_parameters(values)
@@ -102,13 +133,16 @@ def run_study(out: Path, values: dict[str, Any]) -> list[dict[str, Any]]:
     cfg = build_recovery_config(values)
     out.mkdir(parents=True, exist_ok=True)
     summaries: list[dict[str, Any]] = []
+    results: list[StudyResult] = []
     for scenario in nominal_scenarios():
         result = run_scenario(cfg.lip, cfg.controller, scenario)
+        results.append(result)
         plot_result(result, out / f"{scenario.name}.png")
         summary: dict[str, Any] = dict(result.summary())
         summary["events"] = [[round(te, 3), name] for te, name in result.events]
         summary["phases_seen"] = sorted({Phase(int(p)).name for p in result.phase})
         summaries.append(summary)
+    plot_overview(results, out / "overview.png")
     (out / "summary.json").write_text(
         json.dumps(
             summaries,

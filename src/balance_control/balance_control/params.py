@@ -85,7 +85,7 @@ PARAMETER_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "control.pendulum_length", 0.0, "[m] L_p trailing heel to COM (ch. 6.4); 0 = z_c", 0.0, 2.5
     ),
-    ParamSpec("control.toe_off_heel_velocity", 3.0, "[m/s] x_h' at toe-off (ch. 6.4)", 0.1, 10.0),
+    ParamSpec("control.toe_off_heel_velocity", 2.0, "[m/s] x_h' at toe-off (ch. 6.4)", 0.1, 10.0),
     ParamSpec(
         "control.default_trailing_angle_deg",
         -20.0,

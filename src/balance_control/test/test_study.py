@@ -59,3 +59,17 @@ def test_fig68d_long_double_slip_is_stable(results) -> None:
     tail = r.xi[s4][-300:]
     assert np.all(np.abs(tail - (-cfg.k2 / (cfg.k1 - 1.0))) < 0.01)  # xi settles near zero
     assert np.all(np.abs(r.x1[s4][-300:] - r.x_s[s4][-300:]) < 0.2)  # x_s stays under the COM
+
+
+def test_study_command_writes_plots_and_summary(tmp_path) -> None:
+    import json
+
+    from balance_control.cli import main
+
+    main(["study", "--out", str(tmp_path)])
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    outcome = {s["scenario"]: (s["fell"], s["stopped"]) for s in summary}
+    assert outcome["c_longer_single_slip"] == (True, False)
+    assert outcome["a_reduced_heel_strike_angle"] == (False, True)
+    for name in [*outcome, "overview"]:
+        assert (tmp_path / f"{name}.png").stat().st_size > 10_000

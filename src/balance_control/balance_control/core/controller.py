@@ -85,7 +85,7 @@ class ControllerConfig:
     min_time_to_go: float = 0.02
     pendulum_length: float = 1.0
     height: float = 1.75
-    toe_off_heel_velocity: float = 3.0
+    toe_off_heel_velocity: float = 2.0
     default_trailing_angle: float = -0.35
     max_slip_duration: float = 1.0
 

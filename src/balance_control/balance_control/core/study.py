@@ -89,8 +89,8 @@ class StudyResult:
         """Scalar results."""
         return {
             "scenario": self.scenario.name,
-            "fell": self.fell,
-            "stopped": self.stopped,
+            "fell": bool(self.fell),
+            "stopped": bool(self.stopped),
             "final_xi": float(self.xi[-1]),
             "final_com_velocity": float(self.v_c[-1]),
             "predicted_single_slip_duration": self.predicted_slip_duration,
@@ -225,7 +225,7 @@ def run_scenario(params: LipParams, config: ControllerConfig, scenario: Scenario
             state = step_lip(params, state, u, slipping, sc.dt)
     valid = ~np.isnan(rec["x1"])
     last = int(np.flatnonzero(valid)[-1])
-    stopped = (not fell) and abs(rec["v_c"][last]) < 0.05 and abs(rec["xi"][last]) < 0.05
+    stopped = bool((not fell) and abs(rec["v_c"][last]) < 0.05 and abs(rec["xi"][last]) < 0.05)
     return StudyResult(
         scenario=sc,
         t=t_axis[: last + 1],
