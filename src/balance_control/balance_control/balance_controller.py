@@ -292,14 +292,12 @@ class BalanceController(Node):
                 DiagnosticStatus.WARN,
                 "contradictory phase inputs: " + "; ".join(out.decision.contradictions),
             )
-        if self._errors and self._last_error:
-            level = (
-                DiagnosticStatus.ERROR if level == DiagnosticStatus.ERROR else DiagnosticStatus.WARN
-            )
+        if self._errors and level == DiagnosticStatus.OK:
+            level, message = DiagnosticStatus.WARN, f"control step errors: {self._last_error}"
         st.level = level
         st.message = message
         costs = sorted(self._step_costs)
-        median_us = 1e6 * costs[len(costs) // 2] if costs else nan_value()
+        median_us = 1e6 * costs[len(costs) // 2] if costs else math.nan
         values = {
             "phase": str(int(out.decision.phase)) if out else "none",
             "stance_side": out.decision.stance_side if out else "",
@@ -319,11 +317,6 @@ class BalanceController(Node):
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = [st]
         self._diag_pub.publish(arr)
-
-
-def nan_value() -> float:
-    """NaN (named for readability in f-strings)."""
-    return math.nan
 
 
 def main(args: list[str] | None = None) -> None:

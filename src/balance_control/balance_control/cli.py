@@ -125,7 +125,9 @@ def plot_overview(results: list[StudyResult], path: Path) -> None:
     plt.close(fig)
 
 
-def run_study(out: Path, values: dict[str, Any]) -> list[dict[str, Any]]:
+def run_study(
+    out: Path, values: dict[str, Any], only: list[str] | None = None
+) -> list[dict[str, Any]]:
     """Run all scenarios, write plots and summary.json, return the summaries."""
     error = validate_parameters(values)
     if error is not None:
@@ -134,7 +136,10 @@ def run_study(out: Path, values: dict[str, Any]) -> list[dict[str, Any]]:
     out.mkdir(parents=True, exist_ok=True)
     summaries: list[dict[str, Any]] = []
     results: list[StudyResult] = []
-    for scenario in nominal_scenarios():
+    scenarios = [sc for sc in nominal_scenarios() if not only or sc.name in only]
+    if not scenarios:
+        raise SystemExit(f"balance_control study: no scenario among {only}")
+    for scenario in scenarios:
         result = run_scenario(cfg.lip, cfg.controller, scenario)
         results.append(result)
         plot_result(result, out / f"{scenario.name}.png")
@@ -166,9 +171,17 @@ def main(argv: list[str] | None = None) -> None:
     study.add_argument("--out", type=Path, default=Path("results/fig6_8"))
     study.add_argument("--subject", type=Path, default=None, help="config/subject.yaml")
     study.add_argument("--config", type=Path, default=None, help="config/balance_controller.yaml")
+    study.add_argument(
+        "--only",
+        action="append",
+        default=None,
+        metavar="NAME",
+        help="run only this scenario (repeatable): nominal, a_reduced_heel_strike_angle,"
+        " b_doubled_slip_velocity, c_longer_single_slip, d_long_double_slip",
+    )
     args = parser.parse_args(argv)
     values = load_values(args.subject, args.config)
-    for s in run_study(args.out, values):
+    for s in run_study(args.out, values, args.only):
         outcome = "FALL" if s["fell"] else ("stopped" if s["stopped"] else "recovered")
         events = " ".join(f"{te:.2f}:{name}" for te, name in s["events"])
         print(

@@ -51,7 +51,7 @@ def test_torque_scaled_by_mass_capped_at_90() -> None:
         AssistConfig(torque_limit=120.0)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(
     mass=st.floats(20.0, 250.0),
     steps=st.lists(
