@@ -38,6 +38,9 @@ def test_disarmed_at_boot_and_arm_needs_status() -> None:
     assert s.state == RokadStateId.DISARMED and not s.assisting
     assert not s.arm(0.0).success
     s.status_ok(0.0)
+    res = s.arm(0.01)
+    assert not res.success and "heartbeat" in res.message
+    s.heartbeat_ok(0.01)
     assert s.arm(0.01).success and s.state == RokadStateId.ARMED
 
 

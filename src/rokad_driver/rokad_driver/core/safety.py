@@ -93,6 +93,15 @@ class HostSafety:
         return self.last_status is not None and now - self.last_status <= \
             self.config.status_timeout
 
+    def heartbeat_fresh(self, now: float) -> bool:
+        """True if a device heartbeat arrived within the heartbeat timeout."""
+        return self.last_heartbeat is not None and now - self.last_heartbeat <= \
+            self.config.heartbeat_timeout
+
+    def link_ready(self, now: float) -> bool:
+        """Fresh status and heartbeat: the precondition of arming."""
+        return self.status_fresh(now) and self.heartbeat_fresh(now)
+
     def clear_fault_active(self, now: float) -> bool:
         """True while the ClearFault bit should be sent to the device."""
         return now <= self.clear_until
@@ -108,6 +117,8 @@ class HostSafety:
         if not self.status_fresh(now):
             return Transition(False, "no fresh device status: check the CAN bus and the device",
                               self.state)
+        if not self.heartbeat_fresh(now):
+            return Transition(False, "no fresh device heartbeat yet: retry in 0.1 s", self.state)
         if self.device_state in (RokadStateId.FAULT, RokadStateId.ESTOP):
             return Transition(False, f"device in {self.device_state.name} "
                               f"({fault_names(self.device_faults)}): call clear_fault", self.state)
