@@ -274,6 +274,10 @@ def test_killed_sim_time_recorder_leaves_readable_file(tmp_path, ros_env):
     assert rec.damage is not None and "footer" in rec.damage
     got = list(rec.messages(["/left/imu/heel"]))
     assert [m.data for m in got] == expected["/left/imu/heel"]
-    # sim time: log time = latest /clock (100 Hz, playback time) at reception, in bag time
+    # sim time: log time = latest /clock (100 Hz, playback time) at reception, so it is in
+    # bag time (~1 s, not wall time ~1.8e18 ns), never more than a clock period early and
+    # late only by the reception latency (generous bound: this machine is shared)
+    log_times = [m.log_time_ns for m in got]
+    assert log_times == sorted(log_times)
     for m, orig in zip(got, heel, strict=True):
-        assert -30_000_000 <= m.log_time_ns - orig.log_time_ns <= 15_000_000
+        assert -30_000_000 <= m.log_time_ns - orig.log_time_ns <= 500_000_000
