@@ -152,3 +152,32 @@ def test_contradictory_inputs_are_reported_and_safe() -> None:
     # stale inputs only: unknown phase
     d = tr.update(5.0)
     assert d.phase == Phase.UNKNOWN and d.stance_side == ""
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    mass=st.floats(20.0, 250.0),
+    t=st.floats(0.0, 0.6),
+    knee=st.floats(-1.0, 3.0) | st.just(math.nan),
+    slip=st.booleans(),
+)
+def test_commands_pass_the_rokad_driver_validation_unclamped(mass, t, knee, slip) -> None:
+    """Contract with rokad_driver: our commands are accepted without any clamp warning."""
+    control = pytest.importorskip("rokad_driver.core.control")
+    planner = KneeAssistPlanner(AssistConfig(body_mass=mass))
+    planner.step(0.1, slip, 0.1, 0.0, knee)
+    cmd = planner.step(0.1 + t, slip, 0.1, 0.0, knee)
+    raw = control.AssistTarget(
+        stamp=0.1 + t,
+        mode=int(cmd.mode),
+        knee_angle_target=cmd.knee_angle_target,
+        knee_velocity_target=cmd.knee_velocity_target,
+        stiffness=cmd.stiffness,
+        damping=cmd.damping,
+        feedforward_torque=cmd.feedforward_torque,
+        torque_limit=cmd.torque_limit,
+        duration=cmd.duration,
+    )
+    result = control.validate_assist(raw)
+    assert result.target is not None, result.error
+    assert result.warnings == ()
