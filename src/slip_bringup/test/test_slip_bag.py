@@ -226,9 +226,10 @@ def test_timed_play_with_clock_offset_topics_and_truncated_bag(tmp_path, ros_env
     assert got == want
     assert {t.topic for t in rec.topics()} == {"/left/imu/heel", "/clock"}
     heel = list(rec.messages(["/left/imu/heel"]))
-    span_s = (heel[-1].log_time_ns - heel[0].log_time_ns) / 1e9
+    # publish time = the player's DDS source timestamp: its schedule, not our receive latency
+    span_s = (heel[-1].publish_time_ns - heel[0].publish_time_ns) / 1e9
     bag_span_s = (readable[-1].log_time_ns - t0) / 1e9
-    assert span_s == pytest.approx(bag_span_s / 2.0, abs=0.15)  # --rate 2
+    assert span_s == pytest.approx(bag_span_s / 2.0, abs=0.1)  # --rate 2
     clocks = [m.msg.clock.sec * 10**9 + m.msg.clock.nanosec for m in rec.messages(["/clock"])]
     assert len(clocks) >= 3 and clocks == sorted(clocks)
     assert clocks[0] >= t0 and clocks[-1] <= readable[-1].log_time_ns
