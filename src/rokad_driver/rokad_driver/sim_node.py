@@ -222,6 +222,7 @@ class RokadSimNode(Node):
                 "knee_angle_deg": f"{math.degrees(dev.theta):.2f}",
                 "spring_torque_nm": f"{dev.spring_torque:.2f}",
                 "max_spring_torque_nm": f"{dev.telemetry.max_spring_torque:.2f}",
+                "limit_violations": str(dev.telemetry.limit_violations),
                 "send_errors": str(self.send_errors),
                 "injected": ",".join(n for n in FAULT_NAMES if getattr(dev.inject, n)) or "none",
             }

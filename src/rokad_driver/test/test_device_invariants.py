@@ -124,5 +124,6 @@ def test_device_never_exceeds_limits(seq: list[Action], start: float,
                 theta, omega = d.theta, d.omega
                 d.step()
                 check_step(d, theta, omega, over_speed, over_torque)
+    assert d.telemetry.limit_violations == 0  # the device's own counter agrees
     assert d.telemetry.max_applied_torque <= TORQUE_MAX + 1e-9
     assert d.telemetry.max_current <= d.p.max_current + 1e-9

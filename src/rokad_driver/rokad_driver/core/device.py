@@ -153,6 +153,7 @@ class Telemetry:
     max_engaged_velocity: float = 0.0
     min_knee: float = math.inf
     max_knee: float = -math.inf
+    limit_violations: int = 0
     safe_events: list[tuple[float, str]] = field(default_factory=list)
     history: deque[tuple[float, float, float, int]] = field(
         default_factory=lambda: deque(maxlen=20000))
@@ -432,6 +433,15 @@ class RokadDevice:
         if self.clutch in (ClutchState.RELEASED, ClutchState.ENGAGING):
             self.phi = self.q_m / p.gear_ratio - self.theta
 
+    def _violates(self, theta0: float, omega0: float) -> bool:
+        """True if this step broke a Table 6.1 limit (what the hypothesis test asserts)."""
+        a = self.applied_torque
+        limit = TORQUE_MAX if self.cmd is None else min(self.cmd.torque_limit, TORQUE_MAX)
+        return (abs(a) > limit + 1e-9 or abs(self.current) > self.p.max_current + 1e-9
+                or (self.state != RokadStateId.ASSISTING and (a != 0.0 or self.current != 0.0))
+                or (theta0 >= KNEE_MAX and a > 0.0) or (theta0 <= KNEE_MIN and a < 0.0)
+                or (abs(omega0) >= VELOCITY_MAX and a * omega0 > 0.0))
+
     def _record(self) -> None:
         t = self.telemetry
         t.max_spring_torque = max(t.max_spring_torque, abs(self.spring_torque))
@@ -446,9 +456,12 @@ class RokadDevice:
     def step(self) -> None:
         """One 1 kHz firmware + physics step."""
         self.time += self.p.dt
+        theta0, omega0 = self.theta, self.omega
         self._watchdogs(self.time)
         self._clutch_step()
         self.current = self._control()
+        if self._violates(theta0, omega0):
+            self.telemetry.limit_violations += 1
         self._physics_step()
         self._record()
 
