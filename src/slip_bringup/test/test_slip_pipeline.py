@@ -1,0 +1,76 @@
+"""slip_pipeline supervision: a dying node stops the graph loudly; signals stop it cleanly."""
+
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.ros
+
+CONFIG = Path(__file__).resolve().parents[3] / "config"
+
+
+def graph(tmp_path: Path, second_ns: str) -> Path:
+    tag = tmp_path.name.replace("-", "_")
+    p = tmp_path / "pipeline_t.yaml"
+    p.write_text(f"""
+graph: t
+nodes:
+  - label: good
+    package: slip_detection
+    executable: imu_ingest
+    namespace: /left
+    name: imu_ingest_{tag}
+    params: [{CONFIG / 'imu_ingest.yaml'}]
+  - label: bad
+    package: slip_detection
+    executable: imu_ingest
+    namespace: {second_ns}
+    name: imu_ingest_{tag}
+""")
+    return p
+
+
+def test_dead_node_stops_the_graph_and_is_named(tmp_path, ros_env):
+    # /middle is not a leg side: imu_ingest exits with a configuration error
+    proc = subprocess.run(["slip_pipeline", "launch", str(graph(tmp_path, "/middle"))],
+                          env=ros_env, capture_output=True, text=True, timeout=90)
+    assert proc.returncode == 1
+    assert "node 'bad' (slip_detection/imu_ingest) died with exit code 2" in proc.stderr
+    assert "configuration error" in proc.stderr
+    assert "'middle'" in proc.stderr
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_is_forwarded_and_nodes_stop(tmp_path, ros_env, sig):
+    proc = subprocess.Popen(["slip_pipeline", "launch", str(graph(tmp_path, "/right"))],
+                            env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    deadline = time.monotonic() + 60
+    lines = []
+    assert proc.stdout is not None
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        lines.append(line)
+        if sum("-> /" in x for x in lines) >= 2:  # both nodes logged their start-up line
+            break
+    proc.send_signal(sig)
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0, "".join(lines) + out
+    assert f"stopped on signal {signal.Signals(sig).name}" in out
+    assert "did not stop" not in out
+    tag = tmp_path.name.replace("-", "_")
+    left = subprocess.run(["pgrep", "-f", f"__node:=imu_ingest_{tag}"], capture_output=True)
+    assert left.returncode == 1  # no node process survived
+
+
+def test_run_resolves_through_the_ament_index(ros_env):
+    bad = subprocess.run(["slip_pipeline", "run", "slip_detection", "nope"], env=ros_env,
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode != 0 and "has no executable 'nope'" in bad.stderr
+    assert "imu_ingest" in bad.stderr
+    missing = subprocess.run(["slip_pipeline", "run", "no_such_pkg", "x"], env=ros_env,
+                             capture_output=True, text=True, timeout=60)
+    assert missing.returncode != 0 and "not in the ament index" in missing.stderr
