@@ -42,10 +42,12 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from slip_bringup.node_utils import STATE_QOS, diagnostic_status
 
-from shoe_contact.core.errors import ContactModelError
+from shoe_contact.core.errors import ContactModelError, GeometryError
 from shoe_contact.core.estimator import (
+    ERROR,
     ContactEstimator,
     EstimatorConfig,
+    Health,
     PatchEstimate,
     ShoeSample,
 )
@@ -166,25 +168,33 @@ class ContactEstimatorNode(Node):
             raise ContactModelError(
                 f"side must be 'left' or 'right' (parameter or namespace), got {side!r}")
         self.side = side
-        contour = Contour.from_lists(
-            [float(v) for v in self.get_parameter("shoe.contour_x").value],
-            [float(v) for v in self.get_parameter("shoe.contour_y").value],
-            mirror_y=side == "right")
-        self._contour = contour
         cfg, err = config_from_values(self._values())
         if err:
             raise ContactModelError(f"contact_estimator parameters: {err}")
-        self.estimator = ContactEstimator(contour, cfg)
+        self._contour: Contour | None = None
+        self.estimator: ContactEstimator | None = None
+        self._geometry_error = ""
+        try:
+            self._contour = Contour.from_lists(
+                [float(v) for v in self.get_parameter("shoe.contour_x").value],
+                [float(v) for v in self.get_parameter("shoe.contour_y").value],
+                mirror_y=side == "right")
+            self.estimator = ContactEstimator(self._contour, cfg)
+        except GeometryError as geo:
+            # stay up: publish MODEL_NONE patches and an ERROR diagnostic saying what to fix
+            self._geometry_error = f"unusable shoe contour: {geo}"
+            self.get_logger().error(self._geometry_error)
+        self._cfg = cfg
         self.add_on_set_parameters_callback(self._on_set)
         self._pub = self.create_publisher(ContactPatch, "contact_patch", STATE_QOS)
         self._img_pub = self.create_publisher(Image, "contact_patch/image", IMAGE_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._sub = self.create_subscription(SmartShoe, "shoe/state", self._on_state, STATE_QOS)
         self._timer = self.create_timer(1.0, self._publish_diagnostics)
+        beams = 0 if self.estimator is None else int(self.estimator.grid.inside.sum())
         self.get_logger().info(
             f"{side} shoe: {self._sub.topic_name} -> {self._pub.topic_name} "
-            f"({cfg.model}, {self.estimator.grid.inside.sum()} beams of "
-            f"{cfg.cell_size * 1e3:.1f} mm)")
+            f"({cfg.model}, {beams} beams of {cfg.cell_size * 1e3:.1f} mm)")
 
     def _values(self, override: list[Parameter] | None = None) -> dict[str, Any]:
         names = [*_FLOAT_PARAMS, *_INT_PARAMS, *_STR_PARAMS]
@@ -198,10 +208,12 @@ class ContactEstimatorNode(Node):
         cfg, err = config_from_values(self._values(params))
         if err:
             return SetParametersResult(successful=False, reason=err)
-        try:
-            self.estimator = ContactEstimator(self._contour, cfg)
-        except ContactModelError as e:
-            return SetParametersResult(successful=False, reason=str(e))
+        if self._contour is not None:
+            try:
+                self.estimator = ContactEstimator(self._contour, cfg)
+            except ContactModelError as e:
+                return SetParametersResult(successful=False, reason=str(e))
+        self._cfg = cfg
         return SetParametersResult(successful=True)
 
     def _on_state(self, msg: SmartShoe) -> None:
@@ -216,7 +228,10 @@ class ContactEstimatorNode(Node):
             cell_area=np.asarray(msg.cell_area, dtype=float),
             max_skew=float(msg.max_skew),
         )
-        est = self.estimator.process(sample)
+        if self.estimator is None:
+            est = PatchEstimate(available_mu=self._cfg.available_mu)
+        else:
+            est = self.estimator.process(sample)
         out = to_message(est, self.side)
         out.header = msg.header
         out.header.frame_id = f"{self.side}_shoe"
@@ -230,9 +245,10 @@ class ContactEstimatorNode(Node):
             self._img_pub.publish(im)
 
     def _publish_diagnostics(self) -> None:
-        hl = self.estimator.health
+        hl = self.estimator.health if self.estimator is not None else Health(
+            level=ERROR, message=self._geometry_error)
         values = {
-            "model": self.estimator.config.model, "frames": hl.frames, "patches": hl.patches,
+            "model": self._cfg.model, "frames": hl.frames, "patches": hl.patches,
             "rejected": hl.rejected, "loaded_beams": hl.loaded_beams, "sigma": hl.sigma,
             "model_cop_x": hl.model_cop[0], "model_cop_y": hl.model_cop[1],
             "saturated_cells": hl.saturated_cells, "dead_cells": hl.dead_cells,

@@ -171,6 +171,13 @@ class QuasiStaticSolver:
         if mag <= 0.0 or n == 0:
             return QuasiStaticResult(zeros, zeros.copy(), slip, False, float("nan"), 0)
         direction = f_target / mag
+        if mag > float(np.sum(cap)):
+            # no distribution of Coulomb forces can carry more than Σ μ f_z^i = μ F_n
+            slip[:] = True
+            f_f = mag * direction
+            delta = self.bending_deflection(f_z, f_f, mu)
+            friction = cap[:, None] * direction[None, :]
+            return QuasiStaticResult(friction, delta, slip, True, float(np.sum(cap)), 0)
         whole_load = float("nan")
         solves = 0
         r_hat = np.zeros((n, 2))
@@ -187,8 +194,13 @@ class QuasiStaticSolver:
                 if slip.all():
                     break
                 if slip.any():
-                    u, r_hat, f_e = self._relax_slipping(slip, r0, cap, u)
+                    u, r_hat, f_e, free = self._relax_slipping(slip, r0, cap, u)
                     solves += 1
+                    if free:
+                        # a slipping island with no stuck beam cannot balance its load:
+                        # it slides, and with it the rigid sole (whole-patch slip)
+                        slip[:] = True
+                        break
                 required = -(r0 + f_e)
                 over = (~slip) & (np.linalg.norm(required, axis=1) >= cap)
                 if not over.any():
@@ -209,23 +221,29 @@ class QuasiStaticSolver:
 
     def _relax_slipping(
         self, slip: BoolArray, r0: FloatArray, cap: FloatArray, u: FloatArray
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Equilibrium of the slipping beams with the stuck ones held (banded Cholesky)."""
-        free = np.repeat(slip, 2)
-        keep = free[None, :] & free[np.clip(self._row_of, 0, free.size - 1)] & (self._row_of >= 0)
+    ) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
+        """Equilibrium of the slipping beams with the stuck ones held (banded Cholesky).
+
+        Returns tip displacements, slip directions, spring forces and whether some slipping
+        beams are not held by any stuck beam (their displacement runs away).
+        """
+        dof = np.repeat(slip, 2)
+        keep = dof[None, :] & dof[np.clip(self._row_of, 0, dof.size - 1)] & (self._row_of >= 0)
         ab = np.where(keep, self._ab, 0.0)
-        ab[self._bw] = np.where(free, self._ab[self._bw], 1.0)
+        ab[self._bw] = np.where(dof, self._ab[self._bw], 1.0)
         chol = sla.cholesky_banded(ab, lower=False, check_finite=False)
         f_e = -(self.K @ u.ravel()).reshape(-1, 2)
         r_hat = _unit(r0 + f_e)
         u_new = u.copy()
+        free = False
         for _ in range(self.config.direction_passes):
             rhs = np.where(slip[:, None], r0 - cap[:, None] * r_hat, 0.0).ravel()
             sol = sla.cho_solve_banded((chol, False), rhs, check_finite=False).reshape(-1, 2)
             lim = self.cell_size
             norm = np.linalg.norm(sol, axis=1, keepdims=True)
+            free = free or bool(np.any(norm > lim))
             sol = np.where(norm > lim, sol * (lim / np.maximum(norm, 1e-300)), sol)
             u_new = np.where(slip[:, None], sol, 0.0)
             f_e = -(self.K @ u_new.ravel()).reshape(-1, 2)
             r_hat = np.where(slip[:, None], _unit(r0 + f_e), r_hat)
-        return u_new, r_hat, f_e
+        return u_new, r_hat, f_e, free

@@ -24,6 +24,10 @@ while loaded beams slide faster than ``fast_velocity``. The linear solve uses th
 eigen-decomposition of K once (all beams share m, k_b, σ), so any h costs two dense
 mat-vecs; large networks fall back to a cached sparse LU per step size.
 
+After each step |z_i| is bounded by g f_z^i / σ0^i (an invariant of the exact LuGre flow that
+the frozen-c splitting can break where c h >> 1), and f_f is evaluated from (3.7) at the end
+state, so steady sliding gives exactly (3.9).
+
 Stick/slip (Remark 3.1): |f_f^i| < μ_C f_z^i -> stick; otherwise slip if d|f_f^i|/dt <= 0,
 stick if it still grows. Magnitudes are used instead of per-axis components so that a beam
 loaded along a diagonal is classified like one loaded along an axis.
@@ -76,7 +80,7 @@ class LugreParams:
         """Split lumped coefficients over N beams; σ1 defaults to critical damping 2 sqrt(σ0 m)."""
         n = float(n_beams)
         s0 = sigma0_total / n
-        s1 = 2.0 * np.sqrt(s0 * mass) if sigma1_total is None else sigma1_total / n
+        s1 = 2.0 * np.sqrt(max(s0 * mass, 0.0)) if sigma1_total is None else sigma1_total / n
         p = cls(mass, k_total / n, s0, float(s1), sigma2_total / n, mu_s, mu_c, v_s, alpha, k_e)
         err = p.validate()
         if err:
@@ -228,7 +232,6 @@ class LugreNetwork:
         ``theta`` = 1: backward Euler (L-stable); 0.5: trapezoidal with Strang splitting.
         """
         p = self.p
-        z_start = self.z
         sd = np.asarray(s_dot, dtype=float)
         self._relax(0.5 * h if theta < 1.0 else h)
         u, v, z = self.u, self.v, self.z
@@ -248,10 +251,34 @@ class LugreNetwork:
         self.s = s_new
         if theta < 1.0:
             self._relax(0.5 * h)
+        self._bound_bristles()
         self.friction_prev = self.friction
-        self.friction = p.sigma0 * self.z + (p.sigma1 / h) * (self.z - z_start) + p.sigma2 * self.v
+        self.friction = self._friction()
         self.impulse += h * self.friction
         self.time += h
+
+    def _bound_bristles(self) -> None:
+        """Keep |z| <= g(|v|) f_z / σ0, the bound the exact LuGre flow never leaves.
+
+        The splitting freezes c over a step; where c h >> 1 (lightly loaded beams sliding)
+        that would let z overshoot its steady value and the friction exceed g f_z.
+        """
+        speed = np.hypot(self.v[:, 0], self.v[:, 1])
+        z_max = stribeck(speed, self.p) * self.f_z / self.p.sigma0
+        mag = np.hypot(self.z[:, 0], self.z[:, 1])
+        over = mag > z_max
+        if over.any():
+            self.z = np.where(over[:, None], self.z * (z_max / np.maximum(mag, 1e-300))[:, None],
+                              self.z)
+
+    def _friction(self) -> FloatArray:
+        """f_f of (3.7b) at the current state, ż from (3.7a)."""
+        p = self.p
+        speed = np.hypot(self.v[:, 0], self.v[:, 1])
+        c = self._s0_over_fz * speed / stribeck(speed, p)
+        z_dot = self.v - c[:, None] * self.z
+        out: FloatArray = p.sigma0 * self.z + p.sigma1 * z_dot + p.sigma2 * self.v
+        return out
 
     def _k_apply(self, w: FloatArray) -> FloatArray:
         out: FloatArray = (self._k_op @ w.ravel()).reshape(-1, 2)

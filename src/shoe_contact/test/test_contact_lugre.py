@@ -1,0 +1,121 @@
+"""LuGre/beam network (Algorithm 2): steady state, stability, Remark 3.1, fingertip set-up."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shoe_contact.core.errors import ModelParameterError
+from shoe_contact.core.fingertip import FingertipSetup, is_double_peak, stick_slip_cycles
+from shoe_contact.core.lugre import (
+    LugreNetwork,
+    LugreParams,
+    classify_stick_slip,
+    stribeck,
+)
+
+
+def _single(v_s: float = 0.002, sigma2: float = 0.04) -> LugreNetwork:
+    p = LugreParams.from_totals(1, 7e-3, 7.38e4, 1e6, sigma2, 0.76, 0.57, v_s, 2.0, 0.0)
+    return LugreNetwork(sp.csr_matrix((2, 2)), p, np.array([80.0]), h_max=1e-3)
+
+
+def test_stribeck_limits() -> None:
+    p = _single().p
+    g = stribeck(np.array([0.0, 1e-6, 1.0]), p)
+    assert g[0] == pytest.approx(0.76) and g[-1] == pytest.approx(0.57)
+    assert np.all(np.diff(g) <= 0.0)
+
+
+def test_steady_sliding_friction_matches_3_9() -> None:
+    # fast sliding (v >> v_s): the beam slides steadily, friction -> g(v) F_z + σ2 v (3.9)
+    net = _single(v_s=0.002, sigma2=5.0)
+    v = 0.05
+    net.advance(0.5, np.array([v, 0.0]))
+    expected = 80.0 * float(stribeck(np.array([v]), net.p)[0]) + net.p.sigma2 * v
+    assert net.total_friction[0] == pytest.approx(expected, rel=2e-3)
+    before = net.u[0, 0]
+    net.advance(0.05, np.array([v, 0.0]))
+    assert (net.u[0, 0] - before) / 0.05 == pytest.approx(v, rel=2e-2)  # the tip slides along
+
+
+def test_at_rest_nothing_moves() -> None:
+    net, _, _ = FingertipSetup().build()
+    net.advance(0.2, np.zeros(2))
+    assert np.all(net.u == 0.0) and np.all(net.friction == 0.0)
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.floats(1e-4, 5e-3), st.floats(1e-5, 3e-3), st.sampled_from([0.5, 1.0]))
+def test_integrator_stays_bounded_for_any_step(speed: float, h: float, theta: float) -> None:
+    net, _, _ = FingertipSetup().build()
+    sd = np.array([speed, 0.3 * speed])
+    for _ in range(int(0.1 / h) + 1):
+        net.step(h, sd, theta)
+    assert np.all(np.isfinite(net.u)) and np.all(np.isfinite(net.friction))
+    # the friction can never exceed what the springs hold plus a bounded damping transient
+    assert np.linalg.norm(net.total_friction) < 2.0 * 0.76 * 80.0
+    assert np.max(np.abs(net.deformation)) < 1e-2
+
+
+def test_step_choice_follows_stiffness_and_mass() -> None:
+    net, _, _ = FingertipSetup().build()
+    p = net.p
+    lam = np.linalg.eigvalsh(net.K.toarray()).max()
+    omega = np.sqrt((p.k_b + p.sigma0 + lam) / p.mass)
+    assert net.omega_max == pytest.approx(omega, rel=1e-6)
+    assert net.h_fast == pytest.approx(2 * 0.25 / omega, rel=1e-6)
+    assert net.choose_step() == net.h_max
+    net.v[:] = 1.0
+    assert net.choose_step() == net.h_fast
+
+
+def test_remark_3_1_classification() -> None:
+    fz = np.array([10.0, 10.0, 10.0, 10.0])
+    now = np.array([[3.0, 0.0], [6.0, 0.0], [6.0, 0.0], [7.0, 0.0]])
+    before = np.array([[2.0, 0.0], [5.0, 0.0], [6.5, 0.0], [7.0, 0.0]])
+    # below μ_C f_z: stick; above and growing: stick; above and falling or flat: slip
+    assert classify_stick_slip(now, before, fz, 0.57).tolist() == [False, False, True, True]
+
+
+def test_bad_lugre_parameters() -> None:
+    with pytest.raises(ModelParameterError, match="mu_C"):
+        LugreParams.from_totals(10, 1e-4, 1e4, 1e5, 0.0, 0.5, 0.6, 0.002, 2.0, 1e3)
+    with pytest.raises(ModelParameterError):
+        LugreParams.from_totals(10, -1e-4, 1e4, 1e5, 0.0, 0.6, 0.5, 0.002, 2.0, 1e3)
+
+
+def test_fingertip_partial_slip_starts_at_the_outer_ring() -> None:
+    setup = FingertipSetup()
+    net, x, y = setup.build()
+    r = np.hypot(x, y)
+    sd = np.array([setup.sliding_velocity, 0.0])
+    outer, inner = r > 0.7 * setup.contact_radius, r < 0.4 * setup.contact_radius
+    first_outer = first_inner = None
+    t = 0.0
+    while t < 1.0 and first_inner is None:
+        net.advance(0.01, sd)
+        t = net.time
+        ratio = np.linalg.norm(net.friction, axis=1) / (setup.mu_c * net.f_z)
+        if first_outer is None and np.mean(ratio[outer] >= 1.0) > 0.5:
+            first_outer = t
+        if first_inner is None and np.mean(ratio[inner] >= 1.0) > 0.5:
+            first_inner = t
+    assert first_outer is not None
+    assert first_inner is None or first_inner > first_outer + 0.05
+
+
+def test_cycle_detection_on_a_sawtooth() -> None:
+    t = np.arange(0, 2, 0.01)
+    f = 50 + 8 * ((t / 0.2) % 1.0)
+    cyc = stick_slip_cycles(t, f)
+    assert np.allclose(cyc.periods, 0.2, atol=0.011)
+    assert np.allclose(cyc.amplitudes, 8 * 0.95, atol=0.5)
+
+
+def test_double_peak_detector() -> None:
+    x = np.linspace(-1, 1, 11)
+    assert is_double_peak(x, 1 - (np.abs(x) - 0.6) ** 2)
+    assert not is_double_peak(x, 1 - x**2)
