@@ -23,6 +23,7 @@
       beta: 2.718281828459045  # [-] base beta of (5.12)
       gamma_deg_s2: -377.0  # [deg/s^2] offset gamma of (5.12)
       slip_threshold: 1.57  # [m/s^2] threshold S_s on S_I
+      median_window: 0.0  # [s] running median on a_hx and a_t1y before the low-pass (impact spikes)
       cutoff_hz: 20.0  # [Hz] causal 2nd-order low-pass on a_hx and a_t1y (0 = off)
       gravity_compensation: false  # remove g*sin(tilt) from a_t1y and a_hx in (5.13) (False = seed form)
       saturation: 1000000.0  # [m/s^2] |S_I| is saturated here

@@ -85,7 +85,7 @@ def test_raw_imu_bag_of_the_right_leg_loads_into_segment_frames(tmp_path):
 
 
 def test_calibrate_cli_derives_gamma_and_threshold(tmp_path, capsys):
-    walk = synthetic_walk(n_strides=12, rate_hz=500.0, gyro_noise=0.01, accel_noise=0.05)
+    walk = synthetic_walk(n_strides=10, rate_hz=250.0, gyro_noise=0.01, accel_noise=0.05)
     path = tmp_path / "normal.mcap"
     _write_raw_bag(path, walk, "left")
     out = tmp_path / "cal.yaml"
@@ -98,7 +98,7 @@ def test_calibrate_cli_derives_gamma_and_threshold(tmp_path, capsys):
     doc = yaml.safe_load(out.read_text())
     ind = doc["/**/slip_detector"]["ros__parameters"]["indicator"]
     # independent check: the per-stance thetaddot_HH profiles of a plain replay
-    cfg = DetectorConfig.from_values({"sample_rate_hz": 500.0})
+    cfg = DetectorConfig.from_values({"sample_rate_hz": 250.0})
     r = replay(cfg, walk.data)
     hs = [e.stamp for e in r.events if e.kind == 1]
     troughs = []

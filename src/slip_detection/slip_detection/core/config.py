@@ -78,6 +78,9 @@ _DETECTOR = [
     ParamSpec("indicator.slip_threshold", 1.57, "[m/s^2] threshold S_s on S_I", 1.0e-6, 1.0e4),
     ParamSpec("indicator.cutoff_hz", 20.0,
               "[Hz] causal 2nd-order low-pass on a_hx and a_t1y (0 = off)", 0.0, 500.0),
+    ParamSpec("indicator.median_window", 0.0,
+              "[s] running median on a_hx and a_t1y before the low-pass (impact spikes)",
+              0.0, 0.1),
     ParamSpec("indicator.gravity_compensation", False,
               "remove g*sin(tilt) from a_t1y and a_hx in (5.13) (False = seed form)"),
     ParamSpec("indicator.saturation", 1.0e6, "[m/s^2] |S_I| is saturated here", 1.0, 1.0e300),
@@ -169,6 +172,7 @@ class IndicatorConfig:
     gamma: float = math.radians(-377.0)  # [rad/s^2]
     slip_threshold: float = 1.57
     cutoff_hz: float = 20.0
+    median_window: float = 0.0
     gravity_compensation: bool = False
     saturation: float = 1.0e6
 
@@ -240,6 +244,7 @@ class DetectorConfig:
                 gamma=math.radians(v["indicator.gamma_deg_s2"]),
                 slip_threshold=v["indicator.slip_threshold"],
                 cutoff_hz=v["indicator.cutoff_hz"],
+                median_window=v["indicator.median_window"],
                 gravity_compensation=bool(merged["indicator.gravity_compensation"]),
                 saturation=v["indicator.saturation"],
             ),

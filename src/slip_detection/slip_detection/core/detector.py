@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slip_detection.core.config import DetectorConfig
-from slip_detection.core.filters import LowPass2, TiltFilter
+from slip_detection.core.filters import LowPass2, RunningMedian, TiltFilter
 from slip_detection.core.gait_events import (
     HEEL_OFF,
     HEEL_STRIKE,
@@ -180,6 +180,9 @@ class LegSlipDetector:
         self._tilt_heel = TiltFilter(tau, heel=True)
         self._lp_heel = LowPass2(cfg.indicator.cutoff_hz, cfg.sample_rate_hz)
         self._lp_thigh = LowPass2(cfg.indicator.cutoff_hz, cfg.sample_rate_hz)
+        n_med = round(cfg.indicator.median_window * cfg.sample_rate_hz)
+        self._med_heel = RunningMedian(n_med)
+        self._med_thigh = RunningMedian(n_med)
         depth = math.ceil((cfg.events.debounce + 0.05) * cfg.sample_rate_hz) + 8
         self._buffer: deque[_Buffered] = deque(maxlen=depth)
         self.v_hip = cfg.ekf.v_hip_default
@@ -197,6 +200,8 @@ class LegSlipDetector:
             tilt.reset()
         self._lp_heel.reset()
         self._lp_thigh.reset()
+        self._med_heel.reset()
+        self._med_thigh.reset()
         self._buffer.clear()
         self._stance = _Stance()
         self._detected = False
@@ -252,8 +257,8 @@ class LegSlipDetector:
         if ind.gravity_compensation:
             a_hx = a_hx_comp
             a_t1y += GRAVITY * math.sin(q2)
-        a_hx_f = self._lp_heel(a_hx)
-        a_t1y_f = self._lp_thigh(a_t1y)
+        a_hx_f = self._lp_heel(self._med_heel(a_hx))
+        a_t1y_f = self._lp_thigh(self._med_thigh(a_t1y))
         return _Buffered(
             t=s.t, dt=dt, w_s=w_s, w_t=w_t, w_h=w_h,
             alpha_s=angular_acceleration(s.a_s1y, s.a_s2y, geo.d_s),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import deque
 
 from scipy.signal import butter
 
@@ -46,6 +47,35 @@ class LowPass2:
         self._z1 = b1 * x - a1 * y + self._z2
         self._z2 = b2 * x - a2 * y
         return y
+
+
+class RunningMedian:
+    """Causal running median over the last ``n`` samples (n = 1 passes through).
+
+    Removes the one- or two-sample impact spikes of a heel strike before the low-pass, so
+    they do not ring through it; a sustained acceleration (a slip) passes after n/2 samples.
+    """
+
+    def __init__(self, n: int) -> None:
+        """Create an empty window of ``n`` samples."""
+        self.n = max(1, int(n))
+        self._buf: deque[float] = deque(maxlen=self.n)
+
+    def reset(self) -> None:
+        """Empty the window."""
+        self._buf.clear()
+
+    def __call__(self, x: float) -> float:
+        """Add one sample and return the median of the window."""
+        if self.n == 1:
+            return x
+        buf = self._buf
+        buf.append(x)
+        ordered = sorted(buf)
+        k = len(ordered)
+        if k % 2:
+            return ordered[k // 2]
+        return 0.5 * (ordered[k // 2 - 1] + ordered[k // 2])
 
 
 class TiltFilter:
