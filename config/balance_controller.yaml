@@ -22,6 +22,8 @@
       pendulum_length: 0.0         # [m] L_p, 0 = z_c
       toe_off_heel_velocity: 2.0   # [m/s] x_h' of ch. 6.4 (heel just after toe-off)
       default_trailing_angle_deg: -20.0
+      com_velocity_source: v_hip   # v_hip (SlipState, (5.9)) or kinematic (d/dt of the 2-link hip)
+      com_velocity_time_constant: 0.02  # [s] low-pass of the kinematic x1'
       max_slip_duration: 1.0       # [s]
     phase:
       stale_after: 0.1             # [s]

@@ -17,7 +17,7 @@ from balance_control.core.errors import BalanceControlError, ParameterError
 from balance_control.core.estimator import LimbGeometry
 from balance_control.core.lip import LipParams, lip_params_from_subject, validate_lip_params
 from balance_control.core.phase import PhaseConfig
-from balance_control.core.recovery import RecoveryConfig
+from balance_control.core.recovery import COM_VELOCITY_SOURCES, RecoveryConfig
 
 
 @dataclass(frozen=True)
@@ -92,6 +92,19 @@ PARAMETER_SPECS: tuple[ParamSpec, ...] = (
         "[deg] theta_1 when the other leg's angles are unknown",
         -80.0,
         80.0,
+    ),
+    ParamSpec(
+        "control.com_velocity_source",
+        "v_hip",
+        "x1': v_hip (SlipState, previous non-slip stance (5.9)) or kinematic (low-passed"
+        " derivative of the 2-link hip position)",
+    ),
+    ParamSpec(
+        "control.com_velocity_time_constant",
+        0.02,
+        "[s] low-pass time constant of the kinematic x1'",
+        0.0,
+        1.0,
     ),
     ParamSpec("control.max_slip_duration", 1.0, "[s] cap of the predicted S3 duration", 0.05, 5.0),
     ParamSpec("phase.stale_after", 0.1, "[s] inputs older than this are ignored", 0.005, 2.0),
@@ -241,6 +254,11 @@ def build_recovery_config(values: dict[str, Any]) -> RecoveryConfig:
         thigh=_f(values, s + "thigh_length"),
         heel_to_ankle=_f(values, s + "heel_to_ankle"),
     )
+    if values["control.com_velocity_source"] not in COM_VELOCITY_SOURCES:
+        raise ParameterError(
+            f"control.com_velocity_source={values['control.com_velocity_source']!r} must be one"
+            f" of {', '.join(COM_VELOCITY_SOURCES)}"
+        )
     return RecoveryConfig(
         lip=lip,
         geometry=geometry,
@@ -248,4 +266,6 @@ def build_recovery_config(values: dict[str, Any]) -> RecoveryConfig:
         phase=phase,
         assist=assist,
         device_side=str(values["assist.device_side"]),
+        com_velocity_source=str(values["control.com_velocity_source"]),
+        com_velocity_time_constant=_f(values, "control.com_velocity_time_constant"),
     )

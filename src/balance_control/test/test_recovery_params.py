@@ -203,3 +203,24 @@ def test_validation_messages(name, value, match) -> None:
     values[name] = value
     error = validate_parameters(values)
     assert error is not None and match in error
+
+
+def test_kinematic_com_velocity_tracks_the_hip() -> None:
+    values = default_values()
+    values["control.com_velocity_source"] = "kinematic"
+    values["control.com_velocity_time_constant"] = 0.0
+    rec = BalanceRecovery(build_recovery_config(values))
+    geo = rec.config.geometry
+    out = None
+    for i in range(200):
+        t = 1.0 + 0.001 * i
+        # thigh and shank rotate forward over the planted heel: analytic hip velocity
+        q1, q2 = -0.3 + 1.5 * (t - 1.0), -0.2 + 1.0 * (t - 1.0)
+        rec.on_slip_state("right", t, True, False, 0.0, 1.0, 0.0, 0.0, q1, q2, 9.9)
+        rec.on_contact_patch("right", t, True, 0.05, 600.0)
+        out = rec.step(t)
+    expected = geo.shank * 1.5 * math.cos(q1) + geo.thigh * 1.0 * math.cos(q2)
+    assert out is not None and out.estimate is not None
+    assert out.estimate.v1 == pytest.approx(expected, rel=2e-3)  # not the v_hip of 9.9
+    values["control.com_velocity_source"] = "imu"
+    assert "com_velocity_source" in (validate_parameters(values) or "")

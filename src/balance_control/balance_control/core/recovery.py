@@ -16,6 +16,7 @@ from balance_control.core.controller import (
     HybridRecoveryController,
     Phase,
 )
+from balance_control.core.errors import ParameterError
 from balance_control.core.estimator import (
     LimbGeometry,
     LipEstimate,
@@ -29,6 +30,8 @@ from balance_control.core.phase import SIDES, PhaseConfig, PhaseDecision, PhaseT
 
 HEEL_STRIKE = 1
 TOE_OFF = 3
+COM_VELOCITY_SOURCES = ("v_hip", "kinematic")
+"""x1' from SlipState.v_hip (5.9), or the low-passed derivative of the 2-link hip position."""
 
 
 @dataclass
@@ -44,6 +47,8 @@ class _LegData:
     contact_stamp: float = math.nan
     cop_x: float = math.nan
     normal_force: float = math.nan
+    hip_x: float = math.nan
+    hip_velocity: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -56,6 +61,20 @@ class RecoveryConfig:
     phase: PhaseConfig = field(default_factory=PhaseConfig)
     assist: AssistConfig = field(default_factory=AssistConfig)
     device_side: str = "right"
+    com_velocity_source: str = "v_hip"
+    com_velocity_time_constant: float = 0.02
+
+    def __post_init__(self) -> None:
+        """Validate the choices that the component configs do not cover."""
+        if self.device_side not in SIDES:
+            raise ParameterError(f"device_side {self.device_side!r} must be 'left' or 'right'")
+        if self.com_velocity_source not in COM_VELOCITY_SOURCES:
+            raise ParameterError(
+                f"com_velocity_source {self.com_velocity_source!r} must be one of "
+                f"{', '.join(COM_VELOCITY_SOURCES)}"
+            )
+        if not self.com_velocity_time_constant >= 0.0:
+            raise ParameterError("com_velocity_time_constant must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -110,6 +129,7 @@ class BalanceRecovery:
         if not math.isfinite(stamp) or (math.isfinite(leg.stamp) and stamp <= leg.stamp):
             self.rejected_inputs += 1
             return False
+        self._update_hip_velocity(leg, stamp, x_s, q1, q2, heel_strike_stamp)
         leg.stamp = stamp
         leg.detection = detection_stamp if detection_stamp > 0.0 else math.nan
         leg.heel_strike = heel_strike_stamp if heel_strike_stamp > 0.0 else math.nan
@@ -121,6 +141,28 @@ class BalanceRecovery:
         obs.xdot_s = xdot_s
         obs.heel_strike = leg.heel_strike
         return True
+
+    def _update_hip_velocity(
+        self, leg: _LegData, stamp: float, x_s: float, q1: float, q2: float, heel_strike: float
+    ) -> None:
+        """Low-passed finite difference of x_heel + L1 sin q1 + L2 sin q2 within one stance."""
+        hip = x_s + hip_offset(q1, q2, self.config.geometry)
+        dt = stamp - leg.stamp if math.isfinite(leg.stamp) else math.nan
+        same_stance = (heel_strike if heel_strike > 0.0 else math.nan) == leg.heel_strike
+        if not (math.isfinite(hip) and math.isfinite(leg.hip_x) and same_stance) or not (
+            0.0 < dt <= self.config.phase.stale_after
+        ):
+            leg.hip_x = hip
+            leg.hip_velocity = math.nan
+            return
+        raw = (hip - leg.hip_x) / dt
+        tau = self.config.com_velocity_time_constant
+        if math.isfinite(leg.hip_velocity):
+            alpha = dt / (tau + dt)
+            leg.hip_velocity += alpha * (raw - leg.hip_velocity)
+        else:
+            leg.hip_velocity = raw
+        leg.hip_x = hip
 
     def on_contact_patch(
         self, side: str, stamp: float, in_contact: bool, cop_x: float, normal_force: float
@@ -202,12 +244,15 @@ class BalanceRecovery:
             # other heel in the stance frame: through the common hip of both 2-link limbs
             hip = leg.x_s + hip_offset(leg.q1, leg.q2, cfg.geometry)
             other_cop = hip - hip_offset(oth.q1, oth.q2, cfg.geometry) + oth.cop_x
+        body_velocity = leg.v_hip
+        if cfg.com_velocity_source == "kinematic" and math.isfinite(leg.hip_velocity):
+            body_velocity = leg.hip_velocity
         est = estimate_lip_state(
             leg.x_s,
             leg.xdot_s,
             leg.q1,
             leg.q2,
-            leg.v_hip,
+            body_velocity,
             cfg.geometry,
             cop_x=leg.cop_x if fresh_contact else math.nan,
             normal_force=leg.normal_force,
