@@ -53,6 +53,10 @@ def test_node_slip_replay(ros_context) -> None:
         # a parameter outside its range is refused with a reason
         res = node.set_parameters([Parameter("control.k1", value=0.5)])[0]
         assert not res.successful and "k1" in res.reason
+        res = node.set_parameters([Parameter("control.k1", value=2.0)])[0]
+        assert res.successful and node.recovery.config.controller.k1 == 2.0
+        res = node.set_parameters([Parameter("assist.device_side", value="middle")])[0]
+        assert not res.successful and "device_side" in res.reason
         for i in range(120):
             t = 100.0 + 0.005 * i
             slipping = 100.1 <= t < 100.45
