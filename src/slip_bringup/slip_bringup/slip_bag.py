@@ -424,6 +424,19 @@ def _play_qos(args: argparse.Namespace) -> Any:
     )
 
 
+def _warn_lossy_subscribers(node: Any, topics: list[str]) -> None:
+    """Say which matched subscriptions can drop replayed messages (best effort)."""
+    lossy = []
+    for topic in topics:
+        for info in node.get_subscriptions_info_by_topic(topic):
+            q = _qos_from_endpoint(info.qos_profile)
+            if q.reliability != "reliable":
+                lossy.append(f"{info.node_namespace.rstrip('/')}/{info.node_name} on {topic}")
+    if lossy:
+        _log("warning: best-effort subscriptions may lose replayed messages: "
+             + ", ".join(sorted(lossy)[:10]) + (" ..." if len(lossy) > 10 else ""))
+
+
 def _sleep_until(target_ns: int, stop: threading.Event) -> None:
     while True:
         remaining = target_ns - time.monotonic_ns()
@@ -532,6 +545,7 @@ def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
                 _log(f"subscribers matched {time.monotonic() - t_init:.2f} s after start-up")
             if args.settle > 0:
                 stop.event.wait(args.settle)
+        _warn_lossy_subscribers(node, playable)
         start_ns = reader.start_ns + int(args.start_offset * NS_PER_S)
         progress = Progress("play", None, enabled=not args.quiet)
         clock_period_ns = int(NS_PER_S / args.clock) if args.clock is not None else 0
