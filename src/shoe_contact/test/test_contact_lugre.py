@@ -66,7 +66,7 @@ def test_step_choice_follows_stiffness_and_mass() -> None:
     lam = np.linalg.eigvalsh(net.K.toarray()).max()
     omega = np.sqrt((p.k_b + p.sigma0 + lam) / p.mass)
     assert net.omega_max == pytest.approx(omega, rel=1e-6)
-    assert net.h_fast == pytest.approx(2 * 0.25 / omega, rel=1e-6)
+    assert net.h_fast == pytest.approx(2 * 0.1 / omega, rel=1e-6)
     assert net.choose_step() == net.h_max
     net.v[:] = 1.0
     assert net.choose_step() == net.h_fast

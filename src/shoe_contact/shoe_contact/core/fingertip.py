@@ -51,7 +51,7 @@ class FingertipSetup:
     v_s: float = 0.002
     alpha: float = 2.0
     h_max: float = 1e-3
-    fast_step_factor: float = 0.25
+    fast_step_factor: float = 0.1
 
     def grid(self) -> BeamGrid:
         """Beams of the circular patch."""
@@ -101,7 +101,10 @@ class FingertipRun:
     profile_t: FloatArray  # times of the centre-line profiles
     profiles: FloatArray  # (T, n_centre) friction f_fx on the y ~ 0 beams [N]
     profile_x: FloatArray
-    slip_maps: FloatArray  # (T, N) bool as float, at profile_t
+    slip_maps: FloatArray  # (T, N) Remark 3.1 state (1 = slip) at profile_t
+    #: (T, N) 1 where the tip has slid on the floor: |u_i| beyond the bristle's reach
+    #: μ_S f_z^i / σ0^i (a kinematic check of Fig. 3.6, independent of Remark 3.1)
+    slid_maps: FloatArray
     steps: int = 0
     cpu_seconds: float = 0.0
     extra: dict[str, float] = field(default_factory=dict)
@@ -129,6 +132,8 @@ def run_fingertip(
     prof_t: list[float] = []
     profs: list[FloatArray] = []
     maps: list[FloatArray] = []
+    slid: list[FloatArray] = []
+    reach = setup.mu_s * net.f_z / net.p.sigma0
     steps = 0
     every = max(1, round(profile_every / sample))
     t0 = _time.perf_counter()
@@ -144,9 +149,11 @@ def run_fingertip(
             prof_t.append(net.time)
             profs.append(net.friction[centre, 0][order].copy())
             maps.append(slip.astype(float))
+            slid.append((np.hypot(net.u[:, 0], net.u[:, 1]) > reach).astype(float))
     cpu = _time.perf_counter() - t0
     return FingertipRun(t, fr, disp, sf, x, y, net.f_z.copy(), np.array(prof_t),
-                        np.array(profs), x[centre][order], np.array(maps), steps, cpu)
+                        np.array(profs), x[centre][order], np.array(maps), np.array(slid),
+                        steps, cpu)
 
 
 @dataclass(frozen=True)

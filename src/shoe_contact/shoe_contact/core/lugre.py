@@ -130,7 +130,7 @@ class LugreNetwork:
         params: LugreParams,
         f_z: FloatArray,
         h_max: float = 1e-3,
-        fast_step_factor: float = 0.5,
+        fast_step_factor: float = 0.1,
         fast_velocity: float | None = None,
     ) -> None:
         """Create the network at rest.

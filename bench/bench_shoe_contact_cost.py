@@ -1,0 +1,96 @@
+"""Cost of the contact models (issue 5): quasi-static solve per frame, LuGre real-time factor.
+
+Prints, for a ~300-beam patch, the Algorithm 1 solve time and the whole estimator frame
+(normal-load fit + solve + grids) over a stance sweep at several tangential loads, and the
+simulated-seconds per CPU-second of the fingertip LuGre/beam network (ch. 3.4).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+from shoe_contact.core.beam_spring import QuasiStaticSolver
+from shoe_contact.core.estimator import ContactEstimator, EstimatorConfig, ShoeSample
+from shoe_contact.core.fingertip import FingertipSetup
+from shoe_contact.core.geometry import spring_stiffness
+from shoe_contact.core.synthetic import SyntheticShoe, stance_pressure
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    g = yaml.safe_load((ROOT / "config" / "shoe_geometry.yaml").read_text())["/**"][
+        "ros__parameters"]["shoe"]
+    shoe = SyntheticShoe.from_geometry(g["contour_x"], g["contour_y"], g["pressure_rows_x"],
+                                       g["pressure_cols_y"], g["pressure_cell_area"])
+    cfg = EstimatorConfig(cell_size=0.0075, available_mu=0.5)
+    est = ContactEstimator(shoe.contour, cfg)
+    frames: list[tuple[ShoeSample, int]] = []
+    for k, ph in enumerate(np.linspace(0.3, 0.6, 8)):
+        for ratio in (0.2, 0.6, 0.9):
+            s, _ = shoe.frame(1.0 + 0.01 * len(frames), stance_pressure(ph),
+                              shear=(ratio * 0.5 * 700.0, 0.1 * ratio * 700.0),
+                              normal_force=700.0)
+            frames.append((s, k))
+    solve_ms: list[float] = []
+    frame_ms: list[float] = []
+    beams: list[int] = []
+    slip: list[float] = []
+    for _ in range(2):
+        for s, _k in frames:
+            t0 = time.perf_counter()
+            e = est.process(s)
+            frame_ms.append((time.perf_counter() - t0) * 1e3)
+            solve_ms.append(est.health.last_solve_ms)
+            beams.append(est.health.loaded_beams)
+            slip.append(e.slip_ratio)
+    print(f"quasi-static patch: {np.min(beams)}-{np.max(beams)} loaded beams "
+          f"(c = {cfg.cell_size * 1e3:.1f} mm), slip ratio {np.min(slip):.2f}-{np.max(slip):.2f}")
+    print(f"  Algorithm 1 solve per frame: median {np.median(solve_ms):.2f} ms, "
+          f"p95 {np.percentile(solve_ms, 95):.2f} ms (target <= 5 ms)")
+    print(f"  whole estimator frame:       median {np.median(frame_ms):.2f} ms, "
+          f"p95 {np.percentile(frame_ms, 95):.2f} ms")
+
+    # solve only, fixed 300-beam rectangle-ish patch at increasing load
+    idx = np.flatnonzero(np.ones(est._px.size, dtype=bool))[:300]
+    loaded = np.zeros(est._px.size, dtype=bool)
+    loaded[idx] = True
+    i, j, e_ = est._edges
+    keep = loaded[i] & loaded[j]
+    remap = -np.ones(loaded.size, dtype=np.int64)
+    remap[idx] = np.arange(idx.size)
+    k_op = spring_stiffness(idx.size, remap[i[keep]], remap[j[keep]], e_[keep], 4e6 * 0.005)
+    solver = QuasiStaticSolver(k_op, cfg.cell_size, (0.27, 0.09))
+    fz = np.exp(-((est._px[idx] - 0.1) / 0.05) ** 2) + 0.05
+    fz *= 700.0 / fz.sum()
+    times = []
+    for ratio in np.linspace(0.1, 0.99, 12):
+        t0 = time.perf_counter()
+        solver.solve(fz, np.array([ratio * 0.5 * 700.0, 0.0]), 0.5)
+        times.append((time.perf_counter() - t0) * 1e3)
+    print(f"  300-beam solve, RCOF/mu 0.1-0.99: median {np.median(times):.2f} ms, "
+          f"max {np.max(times):.2f} ms")
+
+    for label, setup in (("production step (h_max 1 ms, fast 0.1)",
+                          FingertipSetup(fast_step_factor=0.1)),
+                         ("converged step (h_max 1 ms, fast 0.025)",
+                          FingertipSetup(fast_step_factor=0.025))):
+        net, _, _ = setup.build()
+        sd = np.array([setup.sliding_velocity, 0.0])
+        net.advance(1.0, sd)  # warm up into stick-slip
+        t0 = time.perf_counter()
+        steps = net.advance(3.0, sd)
+        cpu = time.perf_counter() - t0
+        print(f"LuGre fingertip ({net.n} beams), {label}: {3.0 / cpu:.1f}x real time, "
+              f"{steps / 3.0:.0f} steps/s, {cpu / steps * 1e6:.0f} us/step (target >= 10x)")
+
+
+if __name__ == "__main__":
+    main()
