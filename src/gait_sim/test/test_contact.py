@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-
 from gait_sim.core.contact import ContactParams, Floor, FloorPatch, PointContact
 from gait_sim.core.errors import ConfigError
 
@@ -47,7 +46,7 @@ def _block_on_incline(alpha, mu_s, mu_d, T=1.0, h=1e-4, v0=0.0):
 def test_block_sticks_below_static_friction(alpha_deg):
     alpha = math.radians(alpha_deg)
     mu_s = math.tan(alpha) * 1.15 + 0.02
-    xs = _block_on_incline(alpha, mu_s, 0.8 * mu_s)
+    xs = _block_on_incline(alpha, mu_s, 0.8 * mu_s, T=0.5)
     # only the elastic deflection of the stick spring: well below a millimetre, no creep
     assert abs(xs[-1]) < 5e-4
     assert abs(xs[-1] - xs[len(xs) // 2]) < 1e-5

@@ -1,11 +1,10 @@
 """Equations of motion of the 7-link walker: mass matrix and passive energy conservation."""
 
 import numpy as np
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
 from gait_sim.core.anthropometrics import Subject, subject_from_height_mass
 from gait_sim.core.multibody import GRAVITY, NDOF, PlanarBiped
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 BIPED = PlanarBiped(Subject())
 

@@ -62,7 +62,9 @@ class GaitParams:
     min_swing_fraction: float = 0.4   # [-] of the stride before a new heel strike counts
     reaction_delay: float = 0.2        # [s] slip onset to reaction (ch. 6.7)
     reaction_gain: float = 1.0         # [-] 0 disables the slip reaction
-    max_torque: float = 600.0          # [N m] joint torque saturation
+    max_torque: float = 300.0          # [N m] joint torque saturation
+    reaction_lift_time: float = 0.12   # [s] knee-flexed lift phase of the compensatory step
+    reaction_hip_torque: float = 60.0  # [N m] hip extension of the slipping leg on reaction
     harness_max_force: float = 60.0    # [N] saturation of the hip guide force (0: off)
     harness_k: float = 300.0           # [N/m]
     harness_c: float = 200.0           # [N s/m]
@@ -92,8 +94,10 @@ class ControllerState:
 class GaitController:
     """Computes joint torques and the PD gains used (for the implicit integrator)."""
 
-    def __init__(self, ref: GaitReference, params: GaitParams) -> None:
+    def __init__(self, ref: GaitReference, params: GaitParams,
+                 leg_length: float = 0.93) -> None:
         self.ref = ref
+        self.leg_length = leg_length
         self.p = params
         self.T = params.stride_time(ref)
         self.state = ControllerState()
@@ -114,8 +118,10 @@ class GaitController:
                     and phi >= self.ref.stance_fraction and normal_load[side] < 200.0):
                 st.swing[side] = True
                 events.append((side, "toe_off"))
+            compensatory = bool(st.reacting) and st.reacting != side
             if (st.swing[side] and normal_load[side] > self.p.heel_strike_load
-                    and phi > 0.5 + self.p.min_swing_fraction):
+                    and (phi > 0.5 + self.p.min_swing_fraction
+                         or (compensatory and t - st.reaction_start > 0.05))):
                 st.swing[side] = False
                 st.lead = side
                 st.t_hs = t
@@ -129,6 +135,11 @@ class GaitController:
                 st.reacting = side
                 st.reaction_start = t
                 events.append((side, "reaction"))
+                other = OTHER[side]
+                if not st.swing[other]:
+                    # the trailing leg leaves the floor at once for the compensatory step
+                    st.swing[other] = True
+                    events.append((other, "toe_off"))
         if st.reacting and t - st.reaction_start > 0.8:
             st.slip_onset[st.reacting] = -1.0
             st.reacting = ""
@@ -151,6 +162,7 @@ class GaitController:
         stance = [s for s in SIDES if not st.swing[s]]
         torso = p.kp_torso * (p.hat_lean - th[HAT]) - p.kd_torso * om[HAT]
         swing_hip_total = 0.0
+        pull_back = {"left": 0.0, "right": 0.0}
         for side in SIDES:
             hip_i, knee_i, ankle_i = JOINT_INDEX[side]
             phi = self.phase(side, t)
@@ -173,9 +185,17 @@ class GaitController:
                 target = thigh_d - p.c_d * (d - p.d_ref) - p.c_v * (com_vel[0] - p.speed)
                 target += p.retraction * min(max((phi - 0.85) / 0.1, 0.0), 1.0)
                 if st.reacting == stance_side:
-                    # compensatory step: reach forward fast, knee straightening
-                    target = -0.45 * p.reaction_gain + (1 - p.reaction_gain) * target
-                    knee_d, knee_r = 0.15, 0.0
+                    # compensatory step (ch. 6.7): place the foot at the capture point
+                    # x_cp = x_COM + ẋ_COM sqrt(z_COM / g), knee nearly straight
+                    x_cp = com[0] + com_vel[0] * math.sqrt(max(com[1], 0.3) / 9.81)
+                    reach = (x_cp - q[0]) / (0.95 * self.leg_length)
+                    step_target = -math.asin(min(max(reach, -0.9), 0.9))
+                    g = p.reaction_gain
+                    target = g * step_target + (1.0 - g) * target
+                    # lift the foot first (knee flexed), then reach with a straight knee
+                    lift = t - st.reaction_start < p.reaction_lift_time
+                    knee_d, knee_r = (0.8 if lift else 0.1), 0.0
+                    ankle_d, ankle_r = 0.2, 0.0
                     thigh_r = 0.0
                 # hip flexion torque rotates the thigh backwards-up: θ_thigh decreases
                 hip_tau = -(p.kp_swing_hip * (target - th[THIGH[side]])
@@ -188,7 +208,9 @@ class GaitController:
                 kp_a, kd_a = p.kp_ankle, p.kd_ankle
                 kp_k, kd_k = p.kp_knee_stance, p.kd_knee_stance
                 if st.reacting == side:
-                    knee_d, knee_r = knee_d + 0.3 * p.reaction_gain, 0.0
+                    # slipping leg: knee flexors and hip extensors pull the foot back
+                    knee_d, knee_r = knee_d + 0.15 * p.reaction_gain, 0.0
+                    pull_back[side] = p.reaction_hip_torque * p.reaction_gain
             tau[knee_i] = kp_k * (knee_d - knee) + kd_k * (knee_r * rate - knee_v)
             tau[ankle_i] = kp_a * (ankle_d - ankle) + kd_a * (ankle_r * rate - ankle_v)
             kp[knee_i], kd[knee_i] = kp_k, kd_k
@@ -199,6 +221,6 @@ class GaitController:
             loads = np.array([max(normal_load[s], 1.0) for s in stance])
             share = loads / loads.sum()
             for s, w in zip(stance, share, strict=True):
-                tau[JOINT_INDEX[s][0]] = w * need
+                tau[JOINT_INDEX[s][0]] = w * need - pull_back[s]
         np.clip(tau, -p.max_torque, p.max_torque, out=tau)
         return tau, kp, kd

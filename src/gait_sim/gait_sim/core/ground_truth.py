@@ -5,8 +5,10 @@ the displacement of its rolling contact, zero for pure rolling. With the multi-p
 the same quantity is the load-weighted mean sliding velocity of the loaded sole points,
 ``ẋ_s = Σ F_n,k ẋ_k / Σ F_n,k`` (rolling points have ẋ_k = 0), integrated from the heel
 strike to give x_s. ``y_s`` reports the height of the heel (rear sole point) above the floor.
-A slip starts when |ẋ_s| exceeds ``slip_on_speed`` and ends when it stays below
-``slip_off_speed`` for ``slip_off_time`` or the foot leaves the floor.
+A slip starts when |ẋ_s| exceeds ``slip_on_speed`` and the heel then slides at least
+``min_slip_distance`` before |ẋ_s| falls below ``slip_off_speed`` (shorter slides are the
+micro-slips of normal walking, Perkins 1978; the onset stamp is the speed crossing). It ends
+when |ẋ_s| stays below ``slip_off_speed`` for ``slip_off_time`` or the foot leaves the floor.
 
 Phases (Fig. 4.2): S1 single stance, S2 double stance, S3 single stance with slip,
 S4 double stance with slip; FALL once the hip drops below ``fall_hip_fraction`` of the leg
@@ -38,6 +40,7 @@ class TruthParams:
     slip_on_speed: float = 0.10       # [m/s]
     slip_off_speed: float = 0.03      # [m/s]
     slip_off_time: float = 0.02       # [s]
+    min_slip_distance: float = 0.01   # [m] sliding beyond this is a slip, below a micro-slip
     fall_hip_fraction: float = 0.6    # [-] of the leg length
     fall_hat_angle: float = 0.8       # [rad]
 
@@ -59,6 +62,9 @@ class FootTruth:
     cop: Array = field(default_factory=lambda: np.zeros(3))   # shoe frame
     heel_loaded: bool = False
     below_since: float = -1.0
+    candidate: float = -1.0           # [s] time a possible slip started, -1 none
+    candidate_x: float = 0.0          # [m] x_s at that time
+    onset_x: float = 0.0              # [m] x_s at the onset of the current slip
     max_x_s: float = 0.0              # [m] largest |x_s| this stance
     max_xdot_s: float = 0.0           # [m/s] largest |ẋ_s| this stance
     last: dict[int, float] = field(default_factory=dict)  # event -> time of the previous one
@@ -94,8 +100,12 @@ class TruthTracker:
 
     def update_foot(self, side: str, t: float, dt: float, shoe_x: Array, shoe_z: Array,
                     fx_shoe: Array, fz_shoe: Array, vx: Array, heel_z: float, mu_s: float,
-                    mu_d: float) -> list[Event]:
-        """Update one foot from its sole-point loads (shoe axes) and world x velocities."""
+                    mu_d: float, floor_force: tuple[float, float] | None = None) -> list[Event]:
+        """Update one foot from its sole-point loads (shoe axes) and world x velocities.
+
+        ``floor_force`` (tangential, normal to the floor) is what ``normal_force`` and
+        ``friction_force`` report (the Coulomb pair); default: the shoe-axis sums.
+        """
         p = self.p
         f = self.feet[side]
         ev: list[Event] = []
@@ -103,8 +113,10 @@ class TruthTracker:
         loaded = fz_shoe > 1.0
         was = f.in_contact
         f.in_contact = fn > (p.contact_off if was else p.contact_on)
-        f.normal_force = fn if f.in_contact else 0.0
-        f.friction_force = float(fx_shoe.sum()) if f.in_contact else 0.0
+        ft_floor, fn_floor = floor_force if floor_force is not None else (
+            float(fx_shoe.sum()), fn)
+        f.normal_force = fn_floor if f.in_contact else 0.0
+        f.friction_force = ft_floor if f.in_contact else 0.0
         f.y_s = heel_z
         f.mu_static, f.mu_dynamic = mu_s, mu_d
         if fn > 1e-6:
@@ -132,12 +144,21 @@ class TruthTracker:
             speed = abs(f.xdot_s)
             if f.slipping:
                 f.max_xdot_s = max(f.max_xdot_s, speed)
-            if not f.slipping and speed > p.slip_on_speed:
-                f.slipping = True
-                f.slip_onset = t
-                f.below_since = -1.0
+            if not f.slipping and f.candidate < 0.0 and speed > p.slip_on_speed:
+                f.candidate = t            # possible slip: confirm by distance
+                f.candidate_x = f.x_s - f.xdot_s * dt
                 f.max_xdot_s = speed
-                self._event(f, side, SLIP_ONSET, t, ev)
+            elif not f.slipping and f.candidate >= 0.0:
+                f.max_xdot_s = max(f.max_xdot_s, speed)
+                if speed < p.slip_off_speed:
+                    f.candidate = -1.0     # a micro-slip, not a slip
+                elif abs(f.x_s - f.candidate_x) >= p.min_slip_distance:
+                    f.slipping = True
+                    f.slip_onset = f.candidate
+                    f.onset_x = f.candidate_x
+                    f.candidate = -1.0
+                    f.below_since = -1.0
+                    self._event(f, side, SLIP_ONSET, f.slip_onset, ev)
             elif f.slipping:
                 if speed < p.slip_off_speed:
                     if f.below_since < 0.0:
@@ -148,6 +169,7 @@ class TruthTracker:
                     f.below_since = -1.0
         else:
             f.xdot_s = 0.0
+            f.candidate = -1.0
             if f.slipping:
                 self._end_slip(f, side, t, ev)
             if was:
@@ -158,7 +180,7 @@ class TruthTracker:
         f.slipping = False
         self._event(f, side, SLIP_END, t, ev)
         self.slip_log.append({"side": side, "onset": f.slip_onset, "end": t,
-                              "distance": f.x_s, "peak_speed": f.max_xdot_s,
+                              "distance": f.x_s - f.onset_x, "peak_speed": f.max_xdot_s,
                               "mu_dynamic": f.mu_dynamic})
 
     def update_phase(self, t: float, hip_z: float, hat_angle: float, leg_length: float) -> int:

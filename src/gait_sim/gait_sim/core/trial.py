@@ -60,8 +60,8 @@ class SlipConfig:
     step: int = 3                    # which toe-off of ``side`` lays the patch (1-based)
     mu_static: float = 0.08
     mu_dynamic: float = 0.05
-    length: float = 0.6              # [m]
-    offset: float = 0.3              # [m] patch start ahead of the other foot's heel
+    length: float = 0.8              # [m]
+    offset: float = 0.45             # [m] patch start ahead of the other foot's heel
 
 
 @dataclass(frozen=True)
@@ -92,6 +92,7 @@ class TrialConfig:
     shoe_noise: SensorNoise = field(default_factory=SensorNoise)
     noisy: bool = True
     stop_after_fall: float = 0.5
+    post_slip_duration: float = 2.0   # [s] a slip trial ends this long after the first slip
     subject: Subject = field(default_factory=Subject)
     subject_name: str = "default"
     shoe: dict[str, Any] = field(default_factory=lambda: dict(DEFAULT_SHOE))
@@ -182,6 +183,7 @@ class TrialSummary:
     mean_speed: float = 0.0
     max_heel_slip_normal: float = 0.0
     harness_rms: float = 0.0
+    outcome: str = ""                 # normal | no_slip | recovered | fall
 
 
 class Trial:
@@ -262,6 +264,7 @@ class Trial:
         period = every * cfg.dt
         events: list[Event] = []
         ds_count = 0
+        first_slip = -1.0
         speed_x0 = float(w.integrator.q[0])
         harness_sq = 0.0
         leg = cfg.subject.leg_length
@@ -289,7 +292,8 @@ class Trial:
                 mu_d = float(res.contact.mu_dynamic[sl][idx])
                 events += self.truth.update_foot(side, t, cfg.dt, sole_x, sole_z, fx_shoe,
                                                  fz_shoe, res.sole.vel[sl, 0], heel_z, mu_s,
-                                                 mu_d)
+                                                 mu_d, floor_force=(float(F[:, 0].sum()),
+                                                                    float(F[:, 1].sum())))
                 w.slipping[side] = self.truth.feet[side].slipping
             phase = self.truth.update_phase(t, float(q[1]), float(q[2 + HAT]), leg)
             if all(self.truth.feet[s].in_contact for s in SIDES):
@@ -299,11 +303,23 @@ class Trial:
                 events = []
             if self.truth.fallen_at >= 0.0 and t - self.truth.fallen_at >= cfg.stop_after_fall:
                 break
+            if cfg.slip is not None and first_slip < 0.0 and (
+                    self.truth.slip_log or any(f.slipping for f in self.truth.feet.values())):
+                first_slip = t
+                w.harness_released = True
+            if first_slip >= 0.0 and t - first_slip >= cfg.post_slip_duration:
+                break
         s = self.summary
         s.duration = t
         s.fell = self.truth.fallen_at >= 0.0
         s.fall_time = self.truth.fallen_at
         s.slips = list(self.truth.slip_log)
+        if cfg.slip is None:
+            s.outcome = "fall" if s.fell else "normal"
+        elif not s.slips and not any(f.slipping for f in self.truth.feet.values()):
+            s.outcome = "fall" if s.fell else "no_slip"
+        else:
+            s.outcome = "fall" if s.fell else "recovered"
         s.double_stance_fraction = ds_count / max(k + 1, 1)
         s.mean_speed = (float(w.integrator.q[0]) - speed_x0) / max(t, 1e-9)
         s.harness_rms = math.sqrt(harness_sq / max(k + 1, 1))

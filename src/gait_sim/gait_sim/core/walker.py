@@ -37,7 +37,7 @@ class Walker:
         self.biped = PlanarBiped(subject)
         self.sole = sole
         self.ref = ref or GaitReference.load()
-        self.controller = GaitController(self.ref, gait)
+        self.controller = GaitController(self.ref, gait, subject.leg_length)
         n = sole.local.shape[0]
         self.integrator = Integrator(self.biped, sole, floor,
                                      PointContact(2 * n, contact or ContactParams()), dt)
@@ -46,6 +46,7 @@ class Walker:
         self.normal_load = {"left": 0.0, "right": 0.0}
         self.slipping = {"left": False, "right": False}
         self.harness_force = 0.0
+        self.harness_released = False   # set at the first slip: the guide never aids a recovery
         self.x0 = 0.0
         self.initial_state()
 
@@ -91,7 +92,8 @@ class Walker:
         but, being weak (a few % of body weight), cannot hold a real slip or fall.
         """
         g = self.controller.p
-        if g.harness_max_force <= 0.0:
+        if g.harness_max_force <= 0.0 or self.harness_released:
+            self.harness_force = 0.0
             return None
         x_ref = self.x0 + g.speed * self.t
         fx = g.harness_k * (x_ref - q[0]) + g.harness_c * (g.speed - v[0])

@@ -1,0 +1,84 @@
+"""Closed-loop walking: normal gait has no heel slip, a slippery patch makes the heel slide."""
+
+import numpy as np
+import pytest
+from gait_sim.core.ground_truth import HEEL_STRIKE, SLIP_ONSET, TOE_OFF
+from gait_sim.core.trial import SlipConfig, Trial, TrialConfig
+
+
+def _run(cfg):
+    tr = Trial(cfg)
+    frames = list(tr.run())
+    return tr, frames
+
+
+@pytest.fixture(scope="module")
+def normal():
+    return _run(TrialConfig(duration=4.0, rate=100.0, noisy=False, seed=1))
+
+
+@pytest.fixture(scope="module")
+def slip():
+    return _run(TrialConfig(duration=3.6, rate=100.0, noisy=False, seed=2,
+                            slip=SlipConfig(side="left", step=3, mu_static=0.08,
+                                            mu_dynamic=0.05, length=0.6)))
+
+
+def test_normal_walking_is_stable_without_slip(normal):
+    tr, frames = normal
+    s = tr.summary
+    assert not s.fell
+    assert s.slips == []
+    assert 1.05 < s.mean_speed < 1.35
+    assert 0.12 < s.double_stance_fraction < 0.35
+    events = [e for fr in frames for e in fr.events]
+    assert sum(e.kind == HEEL_STRIKE for e in events) >= 6
+    assert sum(e.kind == TOE_OFF for e in events) >= 6
+    assert not any(e.kind == SLIP_ONSET for e in events)
+
+
+def test_stance_heel_does_not_drift(normal):
+    _, frames = normal
+    xs = [abs(fr.feet[side].x_s) for fr in frames if fr.t > 1.0 for side in ("left", "right")
+          if fr.feet[side].in_contact]
+    assert max(xs) < 0.01
+    # mid-stance: the loaded foot sticks
+    v = [abs(fr.feet[s].xdot_s) for fr in frames if fr.t > 1.0 for s in ("left", "right")
+         if fr.feet[s].normal_force > 500.0]
+    assert np.median(v) < 0.01
+
+
+def test_normal_gait_kinematics_and_load(normal):
+    _, frames = normal
+    ja = np.degrees(np.array([fr.joint_angles for fr in frames if fr.t > 1.0]))
+    knee = ja[:, 1]
+    assert knee.max() > 50.0 and knee.min() < 10.0        # swing flexion, stance extension
+    fz = np.array([fr.feet["left"].normal_force + fr.feet["right"].normal_force
+                   for fr in frames if fr.t > 1.0])
+    assert np.mean(fz) == pytest.approx(75.0 * 9.81, rel=0.05)   # body weight on average
+
+
+def test_slippery_patch_makes_the_heel_slide(slip):
+    tr, frames = slip
+    s = tr.summary
+    assert s.patch is not None
+    first = min(s.slips, key=lambda sl: sl["onset"])
+    assert first["side"] == "left"
+    assert first["distance"] > 0.05
+    assert first["peak_speed"] > 0.5
+    # the slip starts at the heel strike on the patch (ch. 4.4)
+    hs = [e.t for fr in frames for e in fr.events
+          if e.kind == HEEL_STRIKE and e.side == "left" and e.t <= first["onset"]]
+    assert first["onset"] - hs[-1] < 0.06
+
+
+def test_friction_during_slip_is_dynamic_coulomb(slip):
+    # |F_x| = μ_d F_n while the heel slides on the patch (first 150 ms: still on it)
+    tr, frames = slip
+    onset = min(sl["onset"] for sl in tr.summary.slips)
+    ratios = [abs(fr.feet["left"].friction_force) / fr.feet["left"].normal_force
+              for fr in frames if fr.feet["left"].slipping and onset <= fr.t < onset + 0.15
+              and abs(fr.feet["left"].xdot_s) > 0.3 and fr.feet["left"].normal_force > 100.0
+              and fr.feet["left"].mu_dynamic < 0.1]
+    assert len(ratios) >= 5
+    assert np.median(ratios) == pytest.approx(0.05, abs=0.01)
