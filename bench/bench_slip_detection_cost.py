@@ -3,7 +3,7 @@
 Replays synthetic walking with slips (slip_detection.core.synthetic) through LegSlipDetector
 and times every process() call. Prints median / p90 / p99 / max in microseconds, overall and
 for the samples where the EKF runs (stance and the 400 ms hold), plus the LegImu CDR read
-and a SlipState message build+serialize, which the node adds per sample.
+and the SlipState CDR write, which the node adds per sample.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import numpy as np
 from rclpy.serialization import serialize_message
 from slip_detection.core.config import DetectorConfig
 from slip_detection.core.detector import LegSample, LegSlipDetector
+from slip_detection.core.slip_state_cdr import SlipStateWriter
 from slip_detection.core.synthetic import SlipSpec, synthetic_walk
 from slip_detection.slip_detector import SlipDetectorNode
 
@@ -62,12 +63,13 @@ def main() -> None:
     assert out is not None
     t_msg = []
     fake = SlipDetectorNode.__new__(SlipDetectorNode)
-    fake.side, fake._frame_id, fake._t0_ns = "left", "left_leg", 0
+    fake._t0_ns = 0
+    fake._writer = SlipStateWriter("left_leg", "left")
     for _ in range(3000):
         t0 = clock()
-        serialize_message(SlipDetectorNode._state_msg(fake, out, 123))
+        SlipDetectorNode._state_bytes(fake, out, 123)
         t_msg.append((clock() - t0) * 1e-3)
-    _stats("SlipState build + serialize", np.array(t_msg[100:]))
+    _stats("SlipState CDR write", np.array(t_msg[100:]))
 
 
 if __name__ == "__main__":

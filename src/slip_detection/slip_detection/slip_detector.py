@@ -5,6 +5,7 @@ Subscribes (relative names, so ``/left/...`` or ``/right/...`` by namespace):
 Publishes:
     gait_event     slip_msgs/GaitEvent, reliable, depth 100: HEEL_STRIKE, HEEL_OFF, TOE_OFF
     slip_state     slip_msgs/SlipState, reliable, depth 100: one per accepted LegImu sample
+                   (serialized directly by core.slip_state_cdr for the 1 kHz rate)
     /diagnostics   diagnostic_msgs/DiagnosticArray at ~1 Hz (node clock): sample rate, time
                    since the last sample, gating rejects, detections, heel strikes, v_x^Hip,
                    dropped samples (invalid, duplicate stamp, wrong side), time jumps, gaps.
@@ -37,10 +38,11 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from slip_bringup.node_utils import make_executor
 
 from slip_detection.core.config import (
     PARAMETERS,
@@ -52,6 +54,7 @@ from slip_detection.core.detector import LegSlipDetector, SlipOutput
 from slip_detection.core.errors import SlipConfigError
 from slip_detection.core.gait_events import GaitEventData
 from slip_detection.core.leg_imu_cdr import LegImuCdrError, leg_sample, read_leg_imu
+from slip_detection.core.slip_state_cdr import SlipStateWriter
 from slip_msgs.msg import GaitEvent, LegImu, SlipState
 
 #: pipeline topics: reliable, depth 100 (lose nothing on replay)
@@ -96,6 +99,7 @@ class SlipDetectorNode(Node):
         self.add_post_set_parameters_callback(self._after_set_parameters)
 
         self._frame_id = f"{self.side}_leg"
+        self._writer = SlipStateWriter(self._frame_id, self.side)
         self._t0_ns: int | None = None
         self._wrong_side = 0
         self._malformed = 0
@@ -166,14 +170,11 @@ class SlipDetectorNode(Node):
             self._pub_event.publish(self._event_msg(ev, stamp_ns))
         if out is not None:
             self._period_samples += 1
-            self._pub_state.publish(self._state_msg(out, stamp_ns))
+            self._pub_state.publish(self._state_bytes(out, stamp_ns))
 
     def _abs_ns(self, t: float) -> int:
         assert self._t0_ns is not None
         return self._t0_ns + round(t * 1e9)
-
-    def _opt_stamp(self, t: float) -> Time:
-        return Time() if math.isnan(t) else _stamp(self._abs_ns(t))
 
     def _event_msg(self, ev: GaitEventData, now_ns: int) -> GaitEvent:
         msg = GaitEvent()
@@ -185,28 +186,16 @@ class SlipDetectorNode(Node):
         msg.detection_delay = ev.detection_delay
         return msg
 
-    def _state_msg(self, o: SlipOutput, stamp_ns: int) -> SlipState:
-        msg = SlipState()
-        msg.header.stamp = _stamp(stamp_ns)
-        msg.header.frame_id = self._frame_id
-        msg.side = self.side
-        msg.in_stance = o.in_stance
-        msg.ekf_active = o.ekf_active
-        msg.slip_indicator = o.slip_indicator
-        msg.slip_threshold = o.slip_threshold
-        msg.slip_detected = o.slip_detected
-        msg.detection_stamp = self._opt_stamp(o.detection_stamp)
-        msg.heel_strike_stamp = self._opt_stamp(o.heel_strike_stamp)
-        msg.time_since_heel_strike = o.time_since_heel_strike
-        msg.x_s = o.x_s
-        msg.xdot_s = o.xdot_s
-        msg.q1 = o.q1
-        msg.q2 = o.q2
-        msg.covariance = o.covariance.tolist() if o.ekf_active else _NAN16
-        msg.v_hip = o.v_hip
-        msg.theta_hh_ddot = o.theta_hh_ddot
-        msg.heel_acceleration = o.heel_acceleration
-        return msg
+    def _state_bytes(self, o: SlipOutput, stamp_ns: int) -> bytes:
+        """Serialized SlipState (written directly: ~10x cheaper than a message object)."""
+        return self._writer.write(
+            stamp_ns, o.in_stance, o.ekf_active, o.slip_indicator, o.slip_threshold,
+            o.slip_detected,
+            0 if math.isnan(o.detection_stamp) else self._abs_ns(o.detection_stamp),
+            0 if math.isnan(o.heel_strike_stamp) else self._abs_ns(o.heel_strike_stamp),
+            o.time_since_heel_strike, o.x_s, o.xdot_s, o.q1, o.q2,
+            o.covariance.tolist() if o.ekf_active else _NAN16,
+            o.v_hip, o.theta_hh_ddot, o.heel_acceleration)
 
     # ------------------------------------------------------------------ diagnostics
     def _publish_diagnostics(self) -> None:
@@ -260,7 +249,7 @@ def main(args: list[str] | None = None) -> None:
     node = None
     try:
         node = SlipDetectorNode()
-        executor = SingleThreadedExecutor()
+        executor = make_executor()  # SLIPGUARD_EXECUTOR=single (default) | multi | events
         executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

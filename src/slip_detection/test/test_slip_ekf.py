@@ -32,3 +32,41 @@ def test_ekf_angles_follow_the_true_angles():
     m = (r.ekf_active > 0) & (r.t > 2.0)
     assert np.max(np.abs(r.q1[m] - w.q1[idx[m]])) < np.radians(5.0)
     assert np.max(np.abs(r.q2[m] - w.q2[idx[m]])) < np.radians(5.0)
+
+
+def test_update_equals_filterpy_extended_kalman_filter_update():
+    """The gated update reuses S; the result must be filterpy's EKF update exactly."""
+    from filterpy.kalman import ExtendedKalmanFilter
+    from slip_detection.core.slip_ekf import SlipEKF
+    from slip_detection.core.slip_model import outputs, transition
+
+    cfg = DetectorConfig.from_values({"ekf.gate_chi2": 1e6})
+    ekf = SlipEKF(cfg.geometry, cfg.ekf)
+    ekf.start(-0.2, -0.4, 1.1)
+    ref = ExtendedKalmanFilter(dim_x=4, dim_z=3)
+    ref.x, ref.P, ref.R = ekf.x.copy(), ekf.P.copy(), ekf.kf.R.copy()
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        w = rng.normal(0, 1, 4) * [2.0, 2.0, 20.0, 20.0]
+        a_hx = float(rng.normal(0, 2))
+        assert ekf.step(1e-3, *w, a_hx, 0.01, 0.001)
+        x_new, F = transition(cfg.geometry, ref.x, *w, 1e-3)
+        ref.x = x_new
+        ref.P = F @ ref.P @ F.T + np.diag(ekf._q_rates * 1e-3)
+        h, H = outputs(cfg.geometry, ref.x, *w, -0.2, -0.4, 0.01, 0.001, 1.1, ekf.elapsed)
+        ref.update(np.array([a_hx, 0.0, 0.0]), HJacobian=lambda _x, H=H: H,
+                   Hx=lambda _x, h=h: h)
+        np.testing.assert_allclose(ekf.x, ref.x, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(ekf.P, ref.P, rtol=1e-7, atol=1e-14)
+
+
+def test_gate_rejects_an_outlier_and_counts_it():
+    from slip_detection.core.slip_ekf import SlipEKF
+
+    cfg = DetectorConfig.from_values({})
+    ekf = SlipEKF(cfg.geometry, cfg.ekf)
+    ekf.start(-0.2, -0.4, 1.1)
+    x_before = ekf.x.copy()
+    assert not ekf.step(1e-3, 0.0, 0.0, 0.0, 0.0, 500.0, 0.0, 0.0)  # absurd heel acceleration
+    assert ekf.rejected == 1 and ekf.last_nis > cfg.ekf.gate_chi2
+    np.testing.assert_allclose(ekf.x[2:], x_before[2:])

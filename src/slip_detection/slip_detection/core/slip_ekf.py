@@ -4,7 +4,9 @@ State x = [x_s, xdot_s, q1, q2] (5.5), input w = gyros and the IMU-pair angular
 accelerations (5.6), (5.7), outputs y = [a_hx, 0, 0] against h = [f_s, h_s, g_s]
 (5.8)-(5.11). The prediction is the nonlinear discrete transition of
 :func:`slip_model.transition` (our own predict; filterpy's is linear); the update is
-filterpy's ``update`` with the analytic Jacobian, after a Mahalanobis gate on the innovation.
+filterpy's EKF update equations (Joseph form) with the analytic Jacobian, after a Mahalanobis
+gate on the innovation; the innovation covariance S the gate needs is reused for the gain
+(test_slip_ekf checks the result against ``ExtendedKalmanFilter.update``).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ class SlipEKF:
         self.kf.R = np.diag([cfg.r_accel**2, cfg.r_velocity**2, cfg.r_position**2])
         self._q_rates = np.array([cfg.q_x**2, cfg.q_xdot**2, cfg.q_angle**2, cfg.q_angle**2])
         self._z = np.zeros(3)
+        self._eye = np.eye(4)
         self.active = False
         self.q1_0 = 0.0
         self.q2_0 = 0.0
@@ -94,5 +97,11 @@ class SlipEKF:
         if not nis <= self.cfg.gate_chi2:
             self.rejected += 1
             return False
-        kf.update(z, HJacobian=lambda _x: H, Hx=lambda _x: h)
+        # the update of filterpy's ExtendedKalmanFilter.update (Joseph form), reusing the S
+        # the gate needed instead of recomputing and inverting it (cost per sample)
+        PHT = kf.P @ H.T
+        K = np.linalg.solve(S, PHT.T).T
+        kf.x = kf.x + K @ innovation
+        I_KH = self._eye - K @ H
+        kf.P = I_KH @ kf.P @ I_KH.T + K @ kf.R @ K.T
         return True
