@@ -5,6 +5,7 @@ content (mounting rotations applied, wrenches moved to the shoe origin).
 
 from __future__ import annotations
 
+import itertools
 import signal
 import subprocess
 import threading
@@ -16,10 +17,10 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import Imu
-from slip_msgs.msg import PressureArray
-
 from slip_bringup.bag_io import BagReader, BagWriter
 from slip_bringup.node_utils import ns_to_stamp
+
+from slip_msgs.msg import PressureArray
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -164,7 +165,7 @@ def test_every_sample_once_in_order(tmp_path: Path, ros_env: dict[str, str],
         assert len(legs) == N, f"{side}: {len(legs)} LegImu frames for {N} samples\n{report}"
         assert [m.sequence for m in legs] == list(range(N))
         stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in legs]
-        assert all(b > a for a, b in zip(stamps, stamps[1:], strict=False))
+        assert all(b > a for a, b in itertools.pairwise(stamps))
         for k, m in enumerate(legs):
             assert abs(stamps[k] - (T0_NS + k * PERIOD_NS)) <= 150_000
             for i, name in enumerate(IMUS):

@@ -25,6 +25,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Sequence
@@ -69,17 +70,29 @@ def executable_path(package: str, executable: str) -> Path:
     return path
 
 
-def node_command(spec: NodeSpec) -> list[str]:
+def write_overrides(graph: Graph, folder: Path) -> dict[str, Path]:
+    """Write every node's inline parameters as a node-keyed params file; label -> path."""
+    out: dict[str, Path] = {}
+    for spec in graph.nodes:
+        if spec.parameters:
+            path = folder / f"{spec.label}.overrides.yaml"
+            path.write_text(spec.overrides_yaml())
+            out[spec.label] = path
+    return out
+
+
+def node_command(spec: NodeSpec, overrides: dict[str, Path]) -> list[str]:
     """The command line of a node in multi-process mode."""
-    return [str(executable_path(spec.package, spec.executable)), *spec.args, *spec.ros_args()]
+    return [str(executable_path(spec.package, spec.executable)), *spec.args,
+            *spec.ros_args(overrides.get(spec.label))]
 
 
 # -- multi-process --------------------------------------------------------------------------
 class _Child:
-    def __init__(self, spec: NodeSpec) -> None:
+    def __init__(self, spec: NodeSpec, overrides: dict[str, Path]) -> None:
         self.spec = spec
         self.proc = subprocess.Popen(
-            node_command(spec), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+            node_command(spec, overrides), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL, start_new_session=True, text=True, bufsize=1,
         )
         self.thread = threading.Thread(target=self._pump, daemon=True)
@@ -97,7 +110,7 @@ class _Child:
                 os.killpg(self.proc.pid, sig)
 
 
-def launch_processes(graph: Graph, duration: float | None) -> int:
+def launch_processes(graph: Graph, overrides: dict[str, Path], duration: float | None) -> int:
     """Start every node as its own process and supervise them; returns the exit status."""
     stop = threading.Event()
     received: list[int] = []
@@ -111,7 +124,7 @@ def launch_processes(graph: Graph, duration: float | None) -> int:
     status = 0
     try:
         for spec in graph.nodes:
-            children.append(_Child(spec))
+            children.append(_Child(spec, overrides))
         _log(f"graph {graph.name!r}: started {len(children)} processes "
              f"({', '.join(c.spec.label for c in children)})")
         deadline = time.monotonic() + duration if duration else None
@@ -175,7 +188,8 @@ def node_class(spec: NodeSpec) -> type[Any]:
     return classes[0]
 
 
-def launch_single_process(graph: Graph, duration: float | None) -> int:
+def launch_single_process(graph: Graph, overrides: dict[str, Path],
+                          duration: float | None) -> int:
     """Run every node in this process on one MultiThreadedExecutor."""
     import rclpy
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
@@ -187,7 +201,7 @@ def launch_single_process(graph: Graph, duration: float | None) -> int:
         for spec in graph.nodes:
             cls = node_class(spec)
             try:
-                node = cls(cli_args=spec.ros_args())
+                node = cls(cli_args=spec.ros_args(overrides.get(spec.label)))
             except TypeError as err:
                 raise PipelineError(
                     f"node {spec.label!r}: {cls.__name__}.__init__ must accept **kwargs and pass "
@@ -252,13 +266,17 @@ def main(argv: list[str] | None = None) -> None:
     ns = parser.parse_args(args)
     try:
         graph = load_graph(resolve_graph_path(ns.graph, config_dir()))
-        if ns.cmd == "show":
-            for spec in graph.nodes:
-                print(f"{spec.label}: {' '.join(node_command(spec))}")
-            return
-        if ns.single_process:
-            sys.exit(launch_single_process(graph, ns.duration))
-        sys.exit(launch_processes(graph, ns.duration))
+        with tempfile.TemporaryDirectory(prefix=f"slip_pipeline_{graph.name}_") as tmp:
+            overrides = write_overrides(graph, Path(tmp))
+            if ns.cmd == "show":
+                for spec in graph.nodes:
+                    print(f"{spec.label}: {' '.join(node_command(spec, overrides))}")
+                    if spec.label in overrides:
+                        print(f"  {overrides[spec.label].name}: {spec.overrides_yaml()!r}")
+                return
+            if ns.single_process:
+                sys.exit(launch_single_process(graph, overrides, ns.duration))
+            sys.exit(launch_processes(graph, overrides, ns.duration))
     except (GraphError, PipelineError) as err:
         sys.exit(f"slip_pipeline: {err}")
 

@@ -1,6 +1,7 @@
 from pathlib import Path
 
 import pytest
+import yaml
 from slip_bringup.core.graph import GraphError, format_parameter, load_graph, resolve_graph_path
 
 CONFIG = Path(__file__).resolve().parents[3] / "config"
@@ -32,7 +33,7 @@ nodes:
 """))
     (n,) = g.nodes
     assert n.label == "left_imu_ingest"
-    assert n.ros_args() == [
+    assert n.ros_args(None) == [
         "--ros-args", "-r", "__ns:=/left", "--params-file", str((tmp_path / "a.yaml").resolve()),
         "-p", "input_reliability:=reliable", "-p", "input_depth:=1000", "-p", "flag:=true",
         "-p", "v:=[1.0, 2.0]", "-r", "imu/leg:=imu/leg2",
@@ -65,3 +66,37 @@ def test_format_parameter():
     assert format_parameter(False) == "false"
     assert format_parameter(0.5) == "0.5"
     assert format_parameter(["a", "b"]) == '["a", "b"]'
+
+
+def test_overrides_file_is_keyed_by_the_node_and_passed_last(tmp_path):
+    g = load_graph(write(tmp_path, """
+nodes:
+  - {package: slip_detection, executable: imu_ingest, namespace: /left, params: [a.yaml],
+     parameters: {input_reliability: reliable}}
+"""))
+    (n,) = g.nodes
+    assert n.node_key == "/left/imu_ingest"
+    assert yaml.safe_load(n.overrides_yaml()) == {
+        "/left/imu_ingest": {"ros__parameters": {"input_reliability": "reliable"}}}
+    args = n.ros_args(tmp_path / "o.yaml")
+    assert args[-2:] == ["--params-file", str(tmp_path / "o.yaml")]
+    assert "-p" not in args
+
+
+@pytest.mark.ros
+def test_inline_parameters_win_over_node_sections_of_shared_files(tmp_path, ros_context):
+    # the shipped ingest graph: subject.yaml (/** wildcard) + imu_ingest.yaml (/left/imu_ingest
+    # section says best_effort) + the graph's inline reliable override
+    from slip_detection.imu_ingest import ImuIngest
+
+    (spec,) = [n for n in load_graph(CONFIG / "pipeline_ingest.yaml").nodes
+               if n.label == "left_imu_ingest"]
+    override = tmp_path / "o.yaml"
+    override.write_text(spec.overrides_yaml())
+    node = ImuIngest(cli_args=spec.ros_args(override), context=ros_context)
+    try:
+        assert node.get_parameter("input_reliability").value == "reliable"
+        assert node.get_parameter("input_depth").value == 1000
+        assert node.get_parameter("max_wait").value == 0.02  # from imu_ingest.yaml
+    finally:
+        node.destroy_node()

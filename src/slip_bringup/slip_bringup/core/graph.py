@@ -53,8 +53,32 @@ class NodeSpec:
     required: bool = True
     autostart: bool = True  # lifecycle nodes: configure + activate at start
 
-    def ros_args(self) -> list[str]:
-        """The ``--ros-args ...`` list this node is started with (both modes)."""
+    @property
+    def node_key(self) -> str:
+        """Fully qualified node name, the key of its section in a params file.
+
+        The node name is ``name`` or, by the SlipGuard convention, the executable's name.
+        """
+        return f"{self.namespace.rstrip('/')}/{self.name or self.executable}"
+
+    def overrides_yaml(self) -> str:
+        """The inline ``parameters`` as a params file keyed by the node's full name.
+
+        A ``-p name:=value`` on the command line lands in rcl's ``/**`` wildcard entry, which a
+        node-specific section of an earlier params file (``/left/imu_ingest:``) overrides;
+        a node-keyed params file given last takes precedence over both.
+        """
+        return yaml.safe_dump({self.node_key: {"ros__parameters": dict(self.parameters)}},
+                              default_flow_style=False, sort_keys=False)
+
+    def ros_args(self, overrides_file: Path | None = None) -> list[str]:
+        """The ``--ros-args ...`` list this node is started with (both modes).
+
+        Args:
+            overrides_file: where :meth:`overrides_yaml` was written; passed as the last
+                params file. Without it the inline parameters become ``-p`` arguments
+                (only right when no params file sets them for this node).
+        """
         out = ["--ros-args"]
         if self.namespace:
             out += ["-r", f"__ns:={self.namespace}"]
@@ -62,8 +86,11 @@ class NodeSpec:
             out += ["-r", f"__node:={self.name}"]
         for path in self.params:
             out += ["--params-file", str(path)]
-        for key, value in self.parameters:
-            out += ["-p", f"{key}:={format_parameter(value)}"]
+        if overrides_file is not None and self.parameters:
+            out += ["--params-file", str(overrides_file)]
+        else:
+            for key, value in self.parameters:
+                out += ["-p", f"{key}:={format_parameter(value)}"]
         for src, dst in self.remappings:
             out += ["-r", f"{src}:={dst}"]
         return out
