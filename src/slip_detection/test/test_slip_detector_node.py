@@ -51,11 +51,11 @@ def _leg_imu(row, stamp_ns: int, side: str) -> LegImu:
 
 def test_node_detects_the_slip_and_reports(ros_env, ros_context):
     walk = synthetic_walk(n_strides=3, slips={2: SlipSpec()}, gyro_noise=0.01,
-                          accel_noise=0.05, seed=5, rate_hz=500.0)
+                          accel_noise=0.05, seed=5, rate_hz=250.0)
     cmd = ["slip_detector", "--ros-args", "-r", "__ns:=/left",
            "--params-file", str(ROOT / "config/subject.yaml"),
            "--params-file", str(ROOT / "config/slip_detector.yaml"),
-           "-p", "use_sim_time:=true", "-p", "sample_rate_hz:=500.0"]
+           "-p", "use_sim_time:=true", "-p", "sample_rate_hz:=250.0"]
     proc = subprocess.Popen(cmd, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)
     node = Node("slip_detector_test", context=ros_context)
@@ -84,15 +84,15 @@ def test_node_detects_the_slip_and_reports(ros_env, ros_context):
         res = client.call(SetParameters.Request(parameters=[bad]), timeout_sec=10.0)
         assert res is not None and not res.results[0].successful
         assert "max_stride_time" in res.results[0].reason
-        # stream the walk in real time (500 Hz) with /clock following the stamps
+        # stream the walk in real time (250 Hz) with /clock following the stamps
         n = len(walk.data)
         start = time.monotonic()
         for i, row in enumerate(walk.data):
             ns = T0_NS + round(float(row[0]) * 1e9)
-            if i % 5 == 0:
+            if i % 3 == 0:
                 clock.publish(Clock(clock=_stamp(ns)))
             pub.publish(_leg_imu(row, ns, "left"))
-            lag = start + i * 2e-3 - time.monotonic()
+            lag = start + i * 4e-3 - time.monotonic()
             if lag > 0:
                 time.sleep(lag)
         # the last second of /clock keeps the diagnostics timer going

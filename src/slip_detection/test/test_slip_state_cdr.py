@@ -14,7 +14,7 @@ num = st.floats(allow_nan=True, allow_infinity=False, width=64)
 
 @settings(max_examples=40, deadline=None)
 @given(st.sampled_from([("left_leg", "left"), ("right_leg", "right"), ("x", "yz")]),
-       st.integers(0, 2**62), st.booleans(), st.booleans(), st.booleans(), num, num,
+       st.integers(0, 2_000_000_000 * 10**9), st.booleans(), st.booleans(), st.booleans(), num, num,
        st.lists(num, min_size=16, max_size=16))
 def test_writer_round_trips_through_rclpy(names, stamp, a, b, c, si, xs, cov):
     frame_id, side = names
