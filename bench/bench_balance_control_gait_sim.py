@@ -3,7 +3,8 @@
     python bench/bench_balance_control_gait_sim.py [--all] [bag.mcap ...]  (default: bags/**/*.mcap)
 
 Only the first slip episode of each bag is used unless --all is given (later slips of a
-trial are usually consequences of the first one, e.g. during a fall).
+trial are usually consequences of the first one, e.g. during a fall), and only episodes whose
+heel strike comes after the first MIN_START seconds (start-up transient of the simulator).
 
 Reads /ground_truth/{left,right}/gait_event and /ground_truth/body, finds the slips that start
 right after a heel strike, and prints the prediction error distribution (the seed: 0.253 s
@@ -25,6 +26,8 @@ from balance_control.core.evaluation import (
 from balance_control.params import build_recovery_config, default_values
 
 ROOT = Path(__file__).resolve().parents[1]
+MIN_START = 1.0
+"""[s] episodes with an earlier heel strike are left out (gait not yet steady)."""
 
 
 def _sec(stamp: object) -> float:
@@ -67,7 +70,7 @@ def main(argv: list[str]) -> None:
     results = []
     for path in paths:
         events, body = read_bag(path)
-        episodes = find_episodes(events)
+        episodes = [e for e in find_episodes(events) if e.heel_strike >= MIN_START]
         if not use_all:
             episodes = episodes[:1]
         res = predict_episodes(episodes, body, cfg.lip, cfg.controller, cfg.geometry)
