@@ -74,9 +74,21 @@ class GaitParams:
     retraction: float = 0.1            # [rad] extra swing-thigh retraction over late swing
     clearance_ankle: float = 0.1       # [rad] minimum swing ankle dorsiflexion after toe-off
 
-    def stride_time(self, ref: GaitReference) -> float:
-        """Stride time at the commanded speed (stride length grows with sqrt(speed))."""
-        return ref.stride_time * math.sqrt(ref.speed / self.speed)
+    scale_with_speed: bool = True      # scale the thigh excursion with sqrt(v / v_ref)
+    start_speed: float = 1.1           # [m/s] the trial starts at this speed ...
+    speed_ramp_time: float = 3.0       # [s] ... and ramps linearly to ``speed``
+
+    def commanded_speed(self, t: float) -> float:
+        """Speed command at time t (ramp from start_speed to speed)."""
+        v0 = min(self.start_speed, self.speed)
+        if t >= self.speed_ramp_time or self.speed_ramp_time <= 0.0:
+            return self.speed
+        return v0 + (self.speed - v0) * max(t, 0.0) / self.speed_ramp_time
+
+    def stride_time(self, ref: GaitReference, speed: float | None = None) -> float:
+        """Stride time at a speed (stride length grows with sqrt(speed))."""
+        v = self.speed if speed is None else speed
+        return ref.stride_time * math.sqrt(ref.speed / v)
 
 
 @dataclass
@@ -99,8 +111,9 @@ class GaitController:
         self.ref = ref
         self.leg_length = leg_length
         self.p = params
-        self.T = params.stride_time(ref)
+        self.T = params.stride_time(ref, params.commanded_speed(0.0))
         self.state = ControllerState()
+        self._thigh_mean = float(ref.coefficients["thigh"][0])
 
     def phase(self, side: str, t: float) -> float:
         """Gait phase of ``side`` (0 = its heel strike), may exceed 1 in a late swing."""
@@ -111,6 +124,7 @@ class GaitController:
                       slipping: dict[str, bool]) -> list[tuple[str, str]]:
         """Advance the gait state machine; returns controller events (side, name)."""
         st = self.state
+        self.T = self.p.stride_time(self.ref, self.p.commanded_speed(t))
         events: list[tuple[str, str]] = []
         for side in SIDES:
             phi = self.phase(side, t)
@@ -159,6 +173,8 @@ class GaitController:
         th = q[2:]
         om = v[2:]
         rate = 1.0 / self.T
+        amp = (max(1.0, math.sqrt(p.commanded_speed(t) / ref.speed)) if p.scale_with_speed
+               else 1.0)
         stance = [s for s in SIDES if not st.swing[s]]
         torso = p.kp_torso * (p.hat_lean - th[HAT]) - p.kd_torso * om[HAT]
         swing_hip_total = 0.0
@@ -170,6 +186,9 @@ class GaitController:
             knee_d, knee_r = ref.angle("knee", ph)
             ankle_d, ankle_r = ref.angle("ankle", ph)
             thigh_d, thigh_r = ref.angle("thigh", ph)
+            # stride length grows with sqrt(speed): scale the thigh excursion alike
+            thigh_d = self._thigh_mean + amp * (thigh_d - self._thigh_mean)
+            thigh_r *= amp
             knee = th[SHANK[side]] - th[THIGH[side]]
             knee_v = om[SHANK[side]] - om[THIGH[side]]
             ankle = th[SHANK[side]] - th[FOOT[side]]
@@ -182,7 +201,8 @@ class GaitController:
                     ankle_d, ankle_r = max(ankle_d, p.clearance_ankle), 0.0
                 stance_side = OTHER[side]
                 d = com[0] - ankle_x[stance_side]
-                target = thigh_d - p.c_d * (d - p.d_ref) - p.c_v * (com_vel[0] - p.speed)
+                target = thigh_d - p.c_d * (d - p.d_ref) - p.c_v * (com_vel[0]
+                                                                       - p.commanded_speed(t))
                 target += p.retraction * min(max((phi - 0.85) / 0.1, 0.0), 1.0)
                 if st.reacting == stance_side:
                     # compensatory step (ch. 6.7): place the foot at the capture point

@@ -80,6 +80,7 @@ class Walker:
         qd[1] = -pk.vel[lowest, 1]
         self.integrator.q, self.integrator.v = q, qd
         self.x0 = float(q[0])
+        self.x_ref = self.x0
         ctl.state.lead = "left"
         ctl.state.t_hs = -phase_left * ctl.T
         ctl.state.swing = {"left": False, "right": True}
@@ -95,8 +96,9 @@ class Walker:
         if g.harness_max_force <= 0.0 or self.harness_released:
             self.harness_force = 0.0
             return None
-        x_ref = self.x0 + g.speed * self.t
-        fx = g.harness_k * (x_ref - q[0]) + g.harness_c * (g.speed - v[0])
+        v_cmd = g.commanded_speed(self.t)
+        self.x_ref += v_cmd * self.integrator.dt
+        fx = g.harness_k * (self.x_ref - q[0]) + g.harness_c * (v_cmd - v[0])
         q_ext = np.zeros(NDOF)
         q_ext[0] = float(np.clip(fx, -g.harness_max_force, g.harness_max_force))
         self.harness_force = q_ext[0]
