@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import importlib
 import importlib.metadata
 import inspect
@@ -33,7 +34,14 @@ from pathlib import Path
 from types import FrameType, ModuleType
 from typing import Any
 
-from slip_bringup.core.graph import Graph, GraphError, NodeSpec, load_graph, resolve_graph_path
+from slip_bringup.core.graph import (
+    Graph,
+    GraphError,
+    NodeSpec,
+    load_graph,
+    process_groups,
+    resolve_graph_path,
+)
 
 GRACE_S = 5.0
 
@@ -89,10 +97,12 @@ def node_command(spec: NodeSpec, overrides: dict[str, Path]) -> list[str]:
 
 # -- multi-process --------------------------------------------------------------------------
 class _Child:
-    def __init__(self, spec: NodeSpec, overrides: dict[str, Path]) -> None:
-        self.spec = spec
+    """One supervised process: a node, or a process group of several nodes."""
+
+    def __init__(self, label: str, what: str, command: list[str], required: bool) -> None:
+        self.label, self.what, self.required = label, what, required
         self.proc = subprocess.Popen(
-            node_command(spec, overrides), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+            command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL, start_new_session=True, text=True, bufsize=1,
         )
         self.thread = threading.Thread(target=self._pump, daemon=True)
@@ -101,7 +111,7 @@ class _Child:
     def _pump(self) -> None:
         assert self.proc.stdout is not None
         for line in self.proc.stdout:
-            sys.stderr.write(f"[{self.spec.label}] {line}")
+            sys.stderr.write(f"[{self.label}] {line}")
         sys.stderr.flush()
 
     def signal(self, sig: int) -> None:
@@ -123,17 +133,25 @@ def launch_processes(graph: Graph, overrides: dict[str, Path], duration: float |
     children: list[_Child] = []
     status = 0
     try:
-        for spec in graph.nodes:
-            children.append(_Child(spec, overrides))
+        for name, specs in process_groups(graph):
+            if len(specs) == 1 and not specs[0].process:
+                spec = specs[0]
+                children.append(_Child(spec.label, f"{spec.package}/{spec.executable}",
+                                       node_command(spec, overrides), spec.required))
+            else:
+                command = [sys.executable, "-m", "slip_bringup.slip_pipeline", "launch",
+                           str(graph.path), "--single-process", "--process", name]
+                children.append(_Child(name, "process of " + ", ".join(s.label for s in specs),
+                                       command, any(s.required for s in specs)))
         _log(f"graph {graph.name!r}: started {len(children)} processes "
-             f"({', '.join(c.spec.label for c in children)})")
+             f"({', '.join(c.label for c in children)})")
         deadline = time.monotonic() + duration if duration else None
         while not stop.is_set():
             for c in children:
                 rc = c.proc.poll()
-                if rc is not None and c.spec.required:
-                    _log(f"node {c.spec.label!r} ({c.spec.package}/{c.spec.executable}) "
-                         f"died with exit code {rc}: stopping the graph", error=True)
+                if rc is not None and c.required:
+                    _log(f"node {c.label!r} ({c.what}) died with exit code {rc}: "
+                         "stopping the graph", error=True)
                     status = 1
                     stop.set()
             if deadline is not None and time.monotonic() >= deadline:
@@ -161,7 +179,7 @@ def _stop_children(children: Sequence[_Child]) -> None:
         if sig != signal.SIGINT:
             for c in alive:
                 if c.proc.poll() is None or c.proc.returncode < 0:
-                    _log(f"node {c.spec.label!r} did not stop on SIGINT; sent "
+                    _log(f"node {c.label!r} did not stop on SIGINT; sent "
                          f"{signal.Signals(sig).name}", error=True)
     for c in children:
         c.thread.join(timeout=1.0)
@@ -209,9 +227,6 @@ def launch_single_process(graph: Graph, overrides: dict[str, Path],
                 ) from err
             except Exception as err:
                 raise PipelineError(f"node {spec.label!r} failed to start: {err}") from err
-            if spec.autostart and hasattr(node, "trigger_configure"):
-                node.trigger_configure()
-                node.trigger_activate()
             nodes.append(node)
             executor.add_node(node)
         _log(f"graph {graph.name!r}: {len(nodes)} nodes in one process")
@@ -222,12 +237,7 @@ def launch_single_process(graph: Graph, overrides: dict[str, Path],
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        for n in nodes:
-            if hasattr(n, "trigger_shutdown"):
-                try:
-                    n.trigger_shutdown()
-                except Exception as err:
-                    _log(f"{n.get_name()}: shutdown transition failed: {err}", error=True)
+        for n in nodes:  # a node's destroy_node does its own clean-up (the driver: safe state)
             n.destroy_node()
         executor.shutdown()
         rclpy.try_shutdown()
@@ -260,6 +270,7 @@ def main(argv: list[str] | None = None) -> None:
                           help="all nodes in one process on a MultiThreadedExecutor")
     p_launch.add_argument("--duration", type=float, default=None,
                           help="stop after this many seconds")
+    p_launch.add_argument("--process", default=None, help=argparse.SUPPRESS)  # one group only
     p_show = sub.add_parser("show", help="print the command line of every node")
     p_show.add_argument("graph")
     sub.add_parser("run", help="run <package> <executable> [args...] (as ros2 run)")
@@ -274,11 +285,18 @@ def main(argv: list[str] | None = None) -> None:
                     if spec.label in overrides:
                         print(f"  {overrides[spec.label].name}: {spec.overrides_yaml()!r}")
                 return
+            if ns.process is not None:
+                graph = dataclasses.replace(graph, nodes=tuple(
+                    s for s in graph.nodes if (s.process or s.label) == ns.process))
+                if not graph.nodes:
+                    raise PipelineError(f"no process {ns.process!r} in the graph")
             if ns.single_process:
                 sys.exit(launch_single_process(graph, overrides, ns.duration))
             sys.exit(launch_processes(graph, overrides, ns.duration))
     except (GraphError, PipelineError) as err:
         sys.exit(f"slip_pipeline: {err}")
+    except BrokenPipeError:  # `slip_pipeline show ... | head`
+        sys.stderr.close()
 
 
 if __name__ == "__main__":

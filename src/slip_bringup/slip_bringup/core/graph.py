@@ -15,6 +15,9 @@ A graph file (``config/pipeline_<name>.yaml``) lists the nodes to start::
         remappings: {imu/leg: imu/leg_aligned}     # optional
         args: []                        # optional extra executable arguments
         required: true                  # a required node that dies stops the graph
+        process: rokad                  # optional: nodes naming the same process share one
+                                        # (e.g. rokad_driver + rokad_sim on python-can's
+                                        # in-process virtual bus); default: a process each
 
 Every node gets the same ``--ros-args`` in the multi-process and the single-process mode.
 """
@@ -30,7 +33,7 @@ from typing import Any
 import yaml
 
 _NODE_KEYS = {"label", "package", "executable", "namespace", "name", "params", "parameters",
-              "remappings", "args", "required", "autostart"}
+              "remappings", "args", "required", "process"}
 
 
 class GraphError(ValueError):
@@ -51,7 +54,7 @@ class NodeSpec:
     remappings: tuple[tuple[str, str], ...] = ()
     args: tuple[str, ...] = ()
     required: bool = True
-    autostart: bool = True  # lifecycle nodes: configure + activate at start
+    process: str = ""  # nodes with the same non-empty process name share one process
 
     @property
     def node_key(self) -> str:
@@ -188,5 +191,17 @@ def _node(path: Path, index: int, raw: Any) -> NodeSpec:
         parameters=tuple((str(k), v) for k, v in parameters.items()),
         remappings=tuple((str(k), str(v)) for k, v in remappings.items()),
         args=tuple(str(a) for a in raw.get("args", []) or []),
-        required=bool(raw.get("required", True)), autostart=bool(raw.get("autostart", True)),
+        required=bool(raw.get("required", True)), process=str(raw.get("process", "") or ""),
     )
+
+
+def process_groups(graph: Graph) -> list[tuple[str, tuple[NodeSpec, ...]]]:
+    """The processes of the multi-process mode: (process name, its nodes), in graph order.
+
+    A node without ``process`` gets a process of its own, named after its label.
+    """
+    groups: dict[str, list[NodeSpec]] = {}
+    for spec in graph.nodes:
+        key = spec.process or f"node:{spec.label}"
+        groups.setdefault(key, []).append(spec)
+    return [(k.removeprefix("node:"), tuple(v)) for k, v in groups.items()]
