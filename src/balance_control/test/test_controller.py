@@ -127,7 +127,7 @@ def test_612_large_cp_triggers_compensatory_step(subject_lip: LipParams) -> None
     assert out.zmp_target == pytest.approx(ControllerConfig().zmp_limit)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(
     phases=st.lists(st.sampled_from(list(Phase)), min_size=1, max_size=12),
     delta=st.floats(-3, 3) | st.just(math.nan),

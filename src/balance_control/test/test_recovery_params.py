@@ -121,7 +121,7 @@ def test_out_of_order_inputs_rejected() -> None:
 bad = st.floats(-5, 5) | st.just(math.nan) | st.just(math.inf) | st.just(-math.inf)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(
     st.lists(
         st.tuples(

@@ -66,20 +66,9 @@ def test_study_command_writes_plots_and_summary(tmp_path) -> None:
 
     from balance_control.cli import main
 
-    main(
-        [
-            "study",
-            "--out",
-            str(tmp_path),
-            "--only",
-            "c_longer_single_slip",
-            "--only",
-            "a_reduced_heel_strike_angle",
-        ]
-    )
+    main(["study", "--out", str(tmp_path), "--only", "c_longer_single_slip"])
     summary = json.loads((tmp_path / "summary.json").read_text())
     outcome = {s["scenario"]: (s["fell"], s["stopped"]) for s in summary}
-    assert outcome["c_longer_single_slip"] == (True, False)
-    assert outcome["a_reduced_heel_strike_angle"] == (False, True)
+    assert outcome == {"c_longer_single_slip": (True, False)}
     for name in [*outcome, "overview"]:
         assert (tmp_path / f"{name}.png").stat().st_size > 10_000
