@@ -42,10 +42,11 @@ from rcl_interfaces.msg import (
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
 from rokad_driver.core.control import AssistLimits, AssistTarget
@@ -55,6 +56,7 @@ from rokad_driver.core.params import validate_driver
 from rokad_driver.core.protocol import RokadProtocol
 from rokad_driver.core.safety import SafetyConfig, Transition
 from rokad_driver.core.states import RokadStateId, fault_names
+from rokad_driver.threads import python_signal_handlers, signals_blocked
 from slip_msgs.msg import AssistCommand, RokadState
 from slip_msgs.srv import RokadRequest
 
@@ -198,7 +200,8 @@ class RokadDriverNode(LifecycleNode):
         self.side = str(values["side"])
         self.host, self.bus = host, bus
         self.listener = _RxListener(host)
-        self.notifier = can.Notifier(bus, [self.listener], timeout=0.05)
+        with signals_blocked():
+            self.notifier = can.Notifier(bus, [self.listener], timeout=0.05)
         self.get_logger().info(
             f"bus {values['interface']}:{values['channel']} @ {values['bitrate']} open, "
             f"DBC {protocol.path}")
@@ -211,7 +214,8 @@ class RokadDriverNode(LifecycleNode):
         self._loop_thread = threading.Thread(
             target=self._run_command_loop, args=(float(self.get_parameter("command_rate").value),),
             name="rokad_driver command loop", daemon=True)
-        self._loop_thread.start()
+        with signals_blocked():
+            self._loop_thread.start()
         self._state_timer.reset()
         self.get_logger().info("active: command loop running, DISARMED")
         return super().on_activate(state)
@@ -455,10 +459,17 @@ class RokadDriverNode(LifecycleNode):
 
 
 def main(args: list[str] | None = None) -> None:
-    """Run the driver (MultiThreadedExecutor: command loop apart from I/O callbacks)."""
-    rclpy.init(args=args)
+    """Run the driver.
+
+    The command loop and the CAN receive path run in their own threads, so the executor only
+    serves I/O callbacks (subscription, services, state/diagnostics timers): a
+    SingleThreadedExecutor suffices. Measured here: the MultiThreadedExecutor did not return
+    from spin() on SIGINT in 1 of 4 runs (0 of 6 single-threaded) and costs more CPU.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    python_signal_handlers()
     node = RokadDriverNode()
-    executor = MultiThreadedExecutor(num_threads=3)
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         executor.spin()

@@ -2,7 +2,7 @@
 
 Used by the ROS integration tests and by bench/bench_rokad_driver_*.py. The two nodes share a
 python-can ``virtual`` channel (in-process), a test client node publishes AssistCommands
-from its own thread and calls the driver's services; a MultiThreadedExecutor spins the three
+from its own thread and calls the driver's services; a SingleThreadedExecutor spins the three
 nodes in a background thread. Measurements read the device core under its lock (the
 device is simulated, so its internal state is the "torque at the simulated knee").
 """
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from rclpy.context import Context
-from rclpy.executors import MultiThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -67,7 +67,7 @@ class MockBench:
                                         PIPELINE_QOS)
         self.clients = {name: self.client.create_client(RokadRequest, f"/rokad/{name}")
                         for name in ("arm", "disarm", "clear_fault", "estop")}
-        self.executor = MultiThreadedExecutor(num_threads=3, context=context)
+        self.executor = SingleThreadedExecutor(context=context)
         for node in (self.sim, self.driver, self.client):
             self.executor.add_node(node)
         self._spin = threading.Thread(target=self.executor.spin, daemon=True)

@@ -2,7 +2,7 @@
 
 python-can's ``virtual`` interface is an in-process queue per channel: two processes never
 see each other's frames. The mock-bus setup therefore runs both nodes in one process and one
-MultiThreadedExecutor (this module, also used by the tests and the benches). On a machine
+SingleThreadedExecutor (this module, also used by the tests and the benches). On a machine
 with SocketCAN run ``rokad_driver`` and ``rokad_sim`` as separate processes with
 ``interface:=socketcan channel:=vcan0`` instead.
 
@@ -17,11 +17,13 @@ from typing import Any
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 
 from rokad_driver.driver_node import RokadDriverNode
 from rokad_driver.sim_node import RokadSimNode
+from rokad_driver.threads import python_signal_handlers
 
 
 def make_pair(context: Context | None = None, channel: str | None = None,
@@ -51,9 +53,10 @@ def make_pair(context: Context | None = None, channel: str | None = None,
 
 def main(args: list[str] | None = None) -> None:
     """Run driver + simulated device in one process."""
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    python_signal_handlers()
     driver, sim = make_pair(channel="rokad0")
-    executor = MultiThreadedExecutor(num_threads=4)
+    executor = SingleThreadedExecutor()
     executor.add_node(sim)
     executor.add_node(driver)
     try:

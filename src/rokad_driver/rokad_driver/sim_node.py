@@ -36,10 +36,11 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
 from rokad_driver.core.device import DeviceParams, FaultInjection, RokadDevice
@@ -47,6 +48,7 @@ from rokad_driver.core.errors import ConfigError
 from rokad_driver.core.params import shank_foot_load, validate_sim
 from rokad_driver.core.protocol import RokadProtocol
 from rokad_driver.core.states import fault_names
+from rokad_driver.threads import python_signal_handlers, signals_blocked
 
 PIPELINE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 FAULT_NAMES = tuple(f.name for f in fields(FaultInjection))
@@ -152,7 +154,8 @@ class RokadSimNode(Node):
         self.device = RokadDevice(protocol, params, start_time=0.0)
         self._apply_faults({f"fault.{n}": g(f"fault.{n}").value for n in FAULT_NAMES})
         self.listener = _DeviceListener(self)
-        self.notifier = can.Notifier(self.bus, [self.listener], timeout=0.05)
+        with signals_blocked():
+            self.notifier = can.Notifier(self.bus, [self.listener], timeout=0.05)
         self.send_errors = 0
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -163,7 +166,8 @@ class RokadSimNode(Node):
         self._stop = threading.Event()
         self._loop_thread = threading.Thread(target=self._run_loop, name="rokad_sim firmware",
                                              daemon=True)
-        self._loop_thread.start()
+        with signals_blocked():
+            self._loop_thread.start()
         self.truth_pub = self.create_publisher(JointState, "/ground_truth/rokad_knee",
                                                PIPELINE_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
@@ -247,9 +251,10 @@ class RokadSimNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Run the simulated device alone (socketcan/vcan; virtual needs rokad_mock)."""
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    python_signal_handlers()
     node = RokadSimNode()
-    executor = MultiThreadedExecutor(num_threads=2)
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         executor.spin()

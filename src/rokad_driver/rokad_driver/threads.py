@@ -1,0 +1,43 @@
+"""Worker threads that never receive SIGINT/SIGTERM.
+
+A process-directed signal goes to any thread that does not block it. When it lands on one of
+our worker threads (CAN Notifier, command loop, firmware loop) instead of the main thread,
+rclpy's shutdown on Ctrl-C was missed in about 1 of 5 runs here and ``spin()`` never returned.
+Threads inherit the creating thread's signal mask, so creating them inside
+:func:`signals_blocked` leaves the signals to the main thread.
+"""
+
+from __future__ import annotations
+
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
+@contextmanager
+def signals_blocked() -> Iterator[None]:
+    """Block SIGINT/SIGTERM in the calling thread for the duration (threads created inherit)."""
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _raise_keyboard_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def python_signal_handlers() -> None:
+    """SIGINT and SIGTERM raise KeyboardInterrupt in the main thread (rclpy's handler off).
+
+    Measured here: with rclpy's own signal handler a SIGINT was lost in about 1 of 5 runs of
+    the two-node process (rclpy.ok() stayed True, spin() never returned; a second SIGINT
+    worked). Call before/after ``rclpy.init(..., signal_handler_options=NO)``: the executor
+    wakes at least at every timer period, so the main thread soon runs the Python handler
+    and main() reaches its ``except KeyboardInterrupt`` / ``finally`` clean-up.
+    """
+    signal.signal(signal.SIGINT, _raise_keyboard_interrupt)
+    signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
