@@ -23,6 +23,7 @@ setup(
         "console_scripts": [
             "slip_bag = slip_bringup.slip_bag:main",
             "slip_pipeline = slip_bringup.slip_pipeline:main",
+            "slip_eval = slip_bringup.slip_eval:main",
         ],
     },
 )
