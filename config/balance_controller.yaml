@@ -29,6 +29,7 @@
       stale_after: 0.1             # [s]
       slip_stop_velocity: 0.05     # [m/s]
       recovery_timeout: 2.0        # [s]
+      contact_stale_after: 0.3     # [s] ContactPatch may lag the IMU path
     assist:
       device_side: right
       torque_per_kg: 0.9           # [N m/kg] ch. 6.6 -> 67.5 N m for 75 kg, never above 90

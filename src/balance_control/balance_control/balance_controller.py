@@ -104,6 +104,9 @@ class BalanceController(Node):
             )
         self._steps = 0
         self._zmp_fallbacks = 0
+        self._unavailable = 0
+        self._period: dict[str, int] = {}
+        self._reset_period()
         self._invalid_states = 0
         self._errors = 0
         self._contradictions = 0
@@ -155,6 +158,7 @@ class BalanceController(Node):
                 msg.q1,
                 msg.q2,
                 msg.v_hip,
+                bool(msg.ekf_active),
             )
             if not accepted:
                 return
@@ -193,6 +197,7 @@ class BalanceController(Node):
             out = self.recovery.step(stamp)
         except (BalanceControlError, ValueError, ArithmeticError) as err:
             self._errors += 1
+            self._period["errors"] += 1
             self._last_error = str(err)
             self.get_logger().warning(
                 f"control step failed, assist disengaged: {err}", throttle_duration_sec=1.0
@@ -203,12 +208,18 @@ class BalanceController(Node):
         self._steps += 1
         self._last_step_stamp = stamp
         self._last_output = out
+        self._period["steps"] += 1
         if out.zmp_fallback:
             self._zmp_fallbacks += 1
+            self._period["zmp_fallback"] += 1
         if out.state_invalid:
             self._invalid_states += 1
+            self._period["invalid"] += 1
+        if not out.state_available:
+            self._unavailable += 1
         if out.decision.contradictions:
             self._contradictions += 1
+            self._period["contradictions"] += 1
             self._last_contradiction = "; ".join(out.decision.contradictions)
         self._publish(out)
 
@@ -272,28 +283,35 @@ class BalanceController(Node):
         self._assist_pub.publish(cmd)
 
     # -- diagnostics -------------------------------------------------------------------------
+    def _reset_period(self) -> None:
+        self._period = dict.fromkeys(
+            ("steps", "invalid", "zmp_fallback", "contradictions", "errors"), 0
+        )
+
     def _publish_diagnostics(self) -> None:
         st = DiagnosticStatus()
         st.name = "balance_controller: recovery"
         st.hardware_id = "balance_control"
         out = self._last_output
         level, message = DiagnosticStatus.OK, "running"
+        per = self._period
+        problems = []
+        if per["invalid"]:
+            problems.append(
+                f"{per['invalid']} steps with a non-finite LIP state (ZMP at the ankle)"
+            )
+        if per["zmp_fallback"]:
+            problems.append(f"{per['zmp_fallback']} steps without a ContactPatch ZMP (model ZMP)")
+        if per["contradictions"]:
+            problems.append(f"contradictory phase inputs: {self._last_contradiction}")
+        if per["errors"]:
+            problems.append(f"{per['errors']} failed steps: {self._last_error}")
         if self._steps == 0:
             level, message = DiagnosticStatus.WARN, "no SlipState received yet"
-        elif out is not None and out.state_invalid:
-            level, message = (
-                DiagnosticStatus.WARN,
-                "LIP state not finite: ZMP at the ankle, assist off",
-            )
-        elif out is not None and out.zmp_fallback:
-            level, message = DiagnosticStatus.WARN, "no ContactPatch for the stance leg: model ZMP"
-        if out is not None and out.decision.contradictions:
-            level, message = (
-                DiagnosticStatus.WARN,
-                "contradictory phase inputs: " + "; ".join(out.decision.contradictions),
-            )
-        if self._errors and level == DiagnosticStatus.OK:
-            level, message = DiagnosticStatus.WARN, f"control step errors: {self._last_error}"
+        elif problems:
+            level, message = DiagnosticStatus.WARN, "; ".join(problems)
+        elif per["steps"] == 0:
+            message = "idle: no control step in the last period"
         st.level = level
         st.message = message
         costs = sorted(self._step_costs)
@@ -304,6 +322,7 @@ class BalanceController(Node):
             "slip_active": str(out.decision.slip_active) if out else "False",
             "steps": str(self._steps),
             "zmp_fallback_steps": str(self._zmp_fallbacks),
+            "state_unavailable_steps": str(self._unavailable),
             "invalid_state_steps": str(self._invalid_states),
             "contradictory_steps": str(self._contradictions),
             "last_contradiction": self._last_contradiction,
@@ -313,6 +332,7 @@ class BalanceController(Node):
             "median_step_cost_us": f"{median_us:.1f}",
         }
         st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        self._reset_period()
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = [st]

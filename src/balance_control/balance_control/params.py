@@ -112,6 +112,13 @@ PARAMETER_SPECS: tuple[ParamSpec, ...] = (
         "phase.slip_stop_velocity", 0.05, "[m/s] |xdot_s| below which a slip ended", 0.0, 2.0
     ),
     ParamSpec("phase.recovery_timeout", 2.0, "[s] longest recovery after a slip onset", 0.1, 10.0),
+    ParamSpec(
+        "phase.contact_stale_after",
+        0.3,
+        "[s] a ContactPatch older than this no longer tells the contact",
+        0.005,
+        2.0,
+    ),
     ParamSpec("assist.device_side", "right", "leg wearing the ROKAD: left or right"),
     ParamSpec(
         "assist.torque_per_kg",
@@ -248,6 +255,7 @@ def build_recovery_config(values: dict[str, Any]) -> RecoveryConfig:
         stale_after=_f(values, "phase.stale_after"),
         slip_stop_velocity=_f(values, "phase.slip_stop_velocity"),
         recovery_timeout=_f(values, "phase.recovery_timeout"),
+        contact_stale_after=_f(values, "phase.contact_stale_after"),
     )
     geometry = LimbGeometry(
         shank=_f(values, s + "shank_length") + _f(values, s + "ankle_height"),

@@ -224,3 +224,63 @@ def test_kinematic_com_velocity_tracks_the_hip() -> None:
     assert out.estimate.v1 == pytest.approx(expected, rel=2e-3)  # not the v_hip of 9.9
     values["control.com_velocity_source"] = "imu"
     assert "com_velocity_source" in (validate_parameters(values) or "")
+
+
+def test_inactive_ekf_is_unavailable_not_invalid() -> None:
+    rec = make()
+    rec.on_slip_state(
+        "right",
+        1.0,
+        True,
+        False,
+        0.0,
+        0.9,
+        math.nan,
+        math.nan,
+        math.nan,
+        math.nan,
+        1.2,
+        ekf_active=False,
+    )
+    out = rec.step(1.0)
+    assert not out.state_available and not out.state_invalid and not out.zmp_fallback
+    assert out.control is not None and out.control.zmp_target == 0.0
+    rec.on_slip_state("right", 1.01, True, False, 0.0, 0.9, math.nan, 0.0, 0.1, 0.0, 1.2)
+    out = rec.step(1.01)
+    assert out.state_available and out.state_invalid
+
+
+def test_lagging_contact_patch_still_gives_the_stance() -> None:
+    rec = make()
+    # left heel off (SlipState out of stance) while its ContactPatch, 0.2 s behind, says contact
+    rec.on_contact_patch("left", 0.8, True, 0.2, 500.0)
+    rec.on_slip_state(
+        "left",
+        1.0,
+        False,
+        False,
+        0.0,
+        0.4,
+        math.nan,
+        math.nan,
+        math.nan,
+        math.nan,
+        1.2,
+        ekf_active=False,
+    )
+    rec.on_slip_state(
+        "right",
+        1.0,
+        False,
+        False,
+        0.0,
+        0.0,
+        math.nan,
+        math.nan,
+        math.nan,
+        math.nan,
+        1.2,
+        ekf_active=False,
+    )
+    out = rec.step(1.0)
+    assert out.decision.stance_side == "left" and out.decision.phase == Phase.S1

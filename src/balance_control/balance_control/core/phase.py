@@ -61,11 +61,14 @@ class PhaseConfig:
         stale_after: [s] an observation older than this is ignored.
         slip_stop_velocity: [m/s] |xdot_s| below which a detected slip has ended.
         recovery_timeout: [s] a recovery ends at the latest this long after the slip onset.
+        contact_stale_after: [s] a ContactPatch older than this no longer tells the contact
+            (its estimator may lag the IMU path on a loaded machine).
     """
 
     stale_after: float = 0.1
     slip_stop_velocity: float = 0.05
     recovery_timeout: float = 2.0
+    contact_stale_after: float = 0.3
 
 
 @dataclass(frozen=True)
@@ -111,21 +114,29 @@ class PhaseTracker:
         self._slip_ended = False
         self._last_stance = ""
 
-    def _fresh(self, stamp: float, now: float) -> bool:
-        return (
-            math.isfinite(stamp) and now - stamp <= self.config.stale_after and stamp <= now + 1e-6
-        )
+    def _fresh(self, stamp: float, now: float, window: float | None = None) -> bool:
+        limit = self.config.stale_after if window is None else window
+        return math.isfinite(stamp) and now - stamp <= limit and stamp <= now + 1e-6
 
     def in_contact(self, side: str, now: float, notes: list[str]) -> bool:
-        """Whether a foot is on the floor: ContactPatch first, then SlipState, then events."""
+        """Whether a foot is on the floor.
+
+        A fresh SlipState inside its stance window (heel strike .. heel off) means contact,
+        unless a fresh ContactPatch newer than that heel strike reports none (contradiction:
+        no contact, the safe side). Outside the stance window the ContactPatch decides (its
+        stamps may lag the IMU path, hence the longer ``contact_stale_after``), then the
+        newest heel-strike / toe-off GaitEvent.
+        """
         obs = self.sides[side]
-        slip_fresh = self._fresh(obs.slip_stamp, now)
-        if self._fresh(obs.contact_stamp, now):
-            if slip_fresh and obs.in_stance and not obs.in_contact and obs.slip_detected:
-                notes.append(f"{side}: slip detected in stance but ContactPatch reports no contact")
+        cfg = self.config
+        if self._fresh(obs.slip_stamp, now) and obs.in_stance:
+            after_strike = obs.contact_stamp > _nan_to(obs.heel_strike, -math.inf)
+            if self._fresh(obs.contact_stamp, now) and not obs.in_contact and after_strike:
+                notes.append(f"{side}: SlipState in stance but ContactPatch reports no contact")
+                return False
+            return True
+        if self._fresh(obs.contact_stamp, now, cfg.contact_stale_after):
             return obs.in_contact
-        if slip_fresh:
-            return obs.in_stance
         hs, to = obs.last_heel_strike_event, obs.last_toe_off_event
         return math.isfinite(hs) and (not math.isfinite(to) or hs > to)
 

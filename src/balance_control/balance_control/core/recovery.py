@@ -49,6 +49,7 @@ class _LegData:
     normal_force: float = math.nan
     hip_x: float = math.nan
     hip_velocity: float = math.nan
+    ekf_active: bool = True
 
 
 @dataclass(frozen=True)
@@ -93,6 +94,7 @@ class RecoveryOutput:
     slip_duration_predicted: float
     step_time: float
     step_length_desired: float
+    state_available: bool = True
 
 
 class BalanceRecovery:
@@ -123,8 +125,13 @@ class BalanceRecovery:
         q1: float,
         q2: float,
         v_hip: float,
+        ekf_active: bool = True,
     ) -> bool:
-        """Store a SlipState; returns False (and counts it) when it is stale or out of order."""
+        """Store a SlipState; returns False (and counts it) when it is stale or out of order.
+
+        With ``ekf_active`` False (outside the EKF window of ch. 5) non-finite angles are the
+        normal "no estimate" case, not an invalid state.
+        """
         leg = self.legs[side]
         if not math.isfinite(stamp) or (math.isfinite(leg.stamp) and stamp <= leg.stamp):
             self.rejected_inputs += 1
@@ -134,6 +141,7 @@ class BalanceRecovery:
         leg.detection = detection_stamp if detection_stamp > 0.0 else math.nan
         leg.heel_strike = heel_strike_stamp if heel_strike_stamp > 0.0 else math.nan
         leg.x_s, leg.xdot_s, leg.q1, leg.q2, leg.v_hip = x_s, xdot_s, q1, q2, v_hip
+        leg.ekf_active = bool(ekf_active)
         obs = self.tracker.sides[side]
         obs.slip_stamp = stamp
         obs.in_stance = bool(in_stance)
@@ -218,11 +226,12 @@ class BalanceRecovery:
                 disengaged(cfg.assist.command_duration),
                 math.nan,
                 math.nan,
-                True,
-                True,
+                False,
+                False,
                 math.nan,
                 math.nan,
                 math.nan,
+                state_available=False,
             )
         if side != self._last_reference:
             self.controller.reset()  # x_s relabelled (ch. 6.2)
@@ -317,8 +326,9 @@ class BalanceRecovery:
             assist=assist,
             com_x=com_x,
             com_velocity=com_v,
-            zmp_fallback=not math.isfinite(zmp_measured),
-            state_invalid=not est.valid,
+            zmp_fallback=est.valid and not math.isfinite(zmp_measured),
+            state_invalid=leg.ekf_active and not est.valid,
+            state_available=leg.ekf_active,
             slip_duration_predicted=self._last_prediction,
             step_time=step_time,
             step_length_desired=step_length,
