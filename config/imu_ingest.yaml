@@ -6,7 +6,7 @@
 /left/imu_ingest:
   ros__parameters:
     tolerance: 0.0005          # [s] stamp spread allowed inside one frame
-    max_wait: 0.02             # [s] a sample waits this long (sample time) for its partners
+    max_wait: 0.5              # [s] a sample waits this long (receive time) for late partners
     silence_timeout: 0.1       # [s] a sensor this far behind is reported silent
     time_jump_reset: 1.0       # [s] backwards jump treated as a time reset (looped bag)
     input_reliability: best_effort
@@ -20,7 +20,7 @@
 /right/imu_ingest:
   ros__parameters:
     tolerance: 0.0005
-    max_wait: 0.02
+    max_wait: 0.5
     silence_timeout: 0.1
     time_jump_reset: 1.0
     input_reliability: best_effort

@@ -4,7 +4,7 @@
 /**/shoe_ingest:
   ros__parameters:
     tolerance: 0.0005          # [s]
-    max_wait: 0.02             # [s]
+    max_wait: 0.5              # [s] receive time a sample waits for late partners
     silence_timeout: 0.1       # [s]
     time_jump_reset: 1.0       # [s]
     input_reliability: best_effort

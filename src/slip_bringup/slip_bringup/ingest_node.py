@@ -7,6 +7,7 @@ create their subscriptions with :meth:`input_qos` and feed :meth:`offer`.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterable, Sequence
 from typing import Any, Generic, TypeVar
 
@@ -62,8 +63,8 @@ class AlignedIngestNode(Node, Generic[T]):
         self.declare_parameter("tolerance", defaults.tolerance, float_descriptor(
             "[s] largest spread of the sample stamps inside one frame", 0.0, 0.05))
         self.declare_parameter("max_wait", defaults.max_wait, float_descriptor(
-            "[s] how long (sample time) a sample waits for its partners before it is dropped",
-            0.0001, 1.0))
+            "[s] how long (receive time) a sample waits for its partners before it is dropped",
+            0.0001, 10.0))
         self.declare_parameter("silence_timeout", defaults.silence_timeout, float_descriptor(
             "[s] a sensor this far behind the newest sample is reported silent", 0.001, 10.0))
         self.declare_parameter("time_jump_reset", defaults.time_jump_reset, float_descriptor(
@@ -128,7 +129,7 @@ class AlignedIngestNode(Node, Generic[T]):
     def offer(self, sensor: str, stamp_ns: int, payload: T,
               values: Iterable[float]) -> list[AlignedFrame[T]]:
         """Hand one raw sample to the aligner; returns the frames it completed."""
-        return self.aligner.push(sensor, stamp_ns, payload, values)
+        return self.aligner.push(sensor, stamp_ns, payload, values, time.monotonic_ns())
 
     # -- diagnostics -----------------------------------------------------------------------
     def publish_diagnostics(self) -> None:

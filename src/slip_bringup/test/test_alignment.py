@@ -108,3 +108,27 @@ def test_timing_validation():
     assert "finite" in validate_timing(AlignmentTiming(math.nan, 0.02, 0.1, 1.0))
     with pytest.raises(AlignmentError):
         StampAligner(("a", "a"), 1, 2, 3)
+
+
+def test_a_topic_delivered_late_loses_nothing_within_max_wait():
+    # replayed backlog: a, b deliver 200 samples (200 ms of stamps) within 5 ms of receive
+    # time while c's samples are held back (a reliable retransmission), then c catches up
+    al = make(wait=500 * MS)
+    frames = []
+    for k in range(200):
+        for s in ("a", "b"):
+            frames += al.push(s, k * MS, (s, k * MS), (1.0,), received_ns=k * 25_000)
+    assert frames == [] and al.stats["a"].unmatched == 0
+    for k in range(200):
+        frames += al.push("c", k * MS, ("c", k * MS), (1.0,), received_ns=40 * MS + k * 25_000)
+    assert len(frames) == 200
+    assert all(al.stats[s].unmatched == 0 for s in SENSORS)
+
+
+def test_waiting_longer_than_max_wait_in_receive_time_drops():
+    al = make(wait=20 * MS)
+    for k in range(10):
+        for s in ("a", "b"):
+            al.push(s, k * MS, (s, k * MS), (1.0,), received_ns=k * 5 * MS)
+    # a and b waited up to 45 ms of receive time for c: the ones older than 20 ms are gone
+    assert al.stats["a"].unmatched == 5 and al.pending() == 10

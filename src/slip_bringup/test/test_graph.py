@@ -97,6 +97,6 @@ def test_inline_parameters_win_over_node_sections_of_shared_files(tmp_path, ros_
     try:
         assert node.get_parameter("input_reliability").value == "reliable"
         assert node.get_parameter("input_depth").value == 1000
-        assert node.get_parameter("max_wait").value == 0.02  # from imu_ingest.yaml
+        assert node.get_parameter("silence_timeout").value == 0.1  # from imu_ingest.yaml
     finally:
         node.destroy_node()

@@ -46,9 +46,10 @@ from slip_msgs.msg import LegImu
 
 Values = tuple[float, float, float, float, float, float]
 
-#: defaults for 100 Hz - 1 kHz IMUs: half a 1 kHz period of stamp spread, 20 ms of waiting
+#: defaults for 100 Hz - 1 kHz IMUs: half a 1 kHz period of stamp spread; a complete frame
+#: goes out at once, an incomplete one waits up to 0.5 s (receive time) for a late topic
 DEFAULT_TIMING = AlignmentTiming(
-    tolerance=0.0005, max_wait=0.02, silence_timeout=0.1, time_jump_reset=1.0
+    tolerance=0.0005, max_wait=0.5, silence_timeout=0.1, time_jump_reset=1.0
 )
 
 

@@ -10,9 +10,12 @@ Policy (what a frame may be built from):
   larger than ``time_jump_reset`` is a time reset (a looped bag): that sensor starts over;
 * a frame is emitted only when *every* sensor has a sample whose stamps all lie within
   ``tolerance`` of each other; the frame's stamp is the mean of the sample stamps;
-* a sample that cannot be matched any more (it is older than the newest stamp seen minus
-  ``max_wait``, or a partner's next sample is already past it) is dropped and counted as
-  unmatched, naming the sensors that were missing;
+* a sample that cannot be matched any more (a partner's next sample is already past it, or
+  it waited ``max_wait`` of *receive* time for a partner that did not come) is dropped and
+  counted as unmatched, naming the sensors that were missing. Waiting is measured on the
+  receive clock, not on the stamps: a transport that delivers one topic late (a reliable
+  retransmission, a burst after a stall) must not make the others' samples look stale,
+  since their stamps can run far ahead in a few milliseconds of a replayed backlog;
 * frames come out in strictly increasing stamp order.
 
 Stale data never enters a frame: a silent sensor blocks frames instead of being reused.
@@ -84,7 +87,7 @@ class StampAligner(Generic[T]):
     Args:
         sensors: names of the sensors that make up one frame.
         tolerance_ns: largest allowed spread of the stamps inside one frame.
-        max_wait_ns: how long (in sample time) a sample may wait for its partners.
+        max_wait_ns: how long (receive time) a sample may wait for its partners.
         time_jump_reset_ns: a backwards stamp jump larger than this is a time reset.
     """
 
@@ -112,6 +115,8 @@ class StampAligner(Generic[T]):
         self.max_wait_ns = max_wait_ns
         self.time_jump_reset_ns = time_jump_reset_ns
         self._queues: dict[str, deque[tuple[int, T]]] = {s: deque() for s in self.sensors}
+        self._received: dict[str, deque[int]] = {s: deque() for s in self.sensors}
+        self._recv_now = 0
         self.stats: dict[str, SensorStats] = {s: SensorStats() for s in self.sensors}
         self.frames = 0
         self.out_of_order_frames = 0
@@ -121,7 +126,8 @@ class StampAligner(Generic[T]):
 
     # -- input -----------------------------------------------------------------------------
     def push(
-        self, sensor: str, stamp_ns: int, payload: T, values: Iterable[float] = ()
+        self, sensor: str, stamp_ns: int, payload: T, values: Iterable[float] = (),
+        received_ns: int | None = None,
     ) -> list[AlignedFrame[T]]:
         """Offer one sample; return the frames it completed (usually zero or one).
 
@@ -130,6 +136,8 @@ class StampAligner(Generic[T]):
             stamp_ns: the sample's own stamp.
             payload: what the frame carries for this sensor.
             values: the numbers to check for NaN/inf.
+            received_ns: receive time on a monotonic clock (``max_wait`` is measured on
+                it); None = the stamp (waiting then counts in sample time).
         """
         st = self.stats.get(sensor)
         if st is None:
@@ -149,6 +157,9 @@ class StampAligner(Generic[T]):
         st.last_stamp_ns = stamp_ns
         st.accepted += 1
         self._queues[sensor].append((stamp_ns, payload))
+        recv = stamp_ns if received_ns is None else received_ns
+        self._received[sensor].append(recv)
+        self._recv_now = max(self._recv_now, recv)
         if self._newest_ns is None or stamp_ns > self._newest_ns:
             self._newest_ns = stamp_ns
         return self._drain()
@@ -171,6 +182,8 @@ class StampAligner(Generic[T]):
         st.time_resets += 1
         st.unmatched += len(self._queues[sensor])
         self._queues[sensor].clear()
+        self._received[sensor].clear()
+        self._recv_now = 0
         st.last_stamp_ns = None
         # the newest stamp and the frame order restart with the first sensor that jumps
         self._newest_ns = None
@@ -197,8 +210,7 @@ class StampAligner(Generic[T]):
                     s for s, h in heads.items() if h[0] - oldest > self.tolerance_ns
                 ])
                 continue
-            assert self._newest_ns is not None
-            if self._newest_ns - oldest > self.max_wait_ns:
+            if self._recv_now - self._received[oldest_sensor][0] > self.max_wait_ns:
                 self._drop(oldest_sensor, missing=[s for s in self.sensors if s not in heads])
                 continue
             return out
@@ -206,6 +218,8 @@ class StampAligner(Generic[T]):
     def _emit(self, heads: dict[str, tuple[int, T]]) -> AlignedFrame[T] | None:
         for q in self._queues.values():
             q.popleft()
+        for r in self._received.values():
+            r.popleft()
         stamps = [h[0] for h in heads.values()]
         stamp = round(sum(stamps) / len(stamps))
         if self._last_frame_ns is not None and stamp <= self._last_frame_ns:
@@ -223,6 +237,7 @@ class StampAligner(Generic[T]):
 
     def _drop(self, sensor: str, missing: Sequence[str]) -> None:
         stamp, _ = self._queues[sensor].popleft()
+        self._received[sensor].popleft()
         self.stats[sensor].unmatched += 1
         self.rejections.append(
             Rejection(sensor, stamp, "no partner sample from " + ", ".join(missing))
@@ -274,9 +289,9 @@ def validate_timing(t: AlignmentTiming) -> str | None:
     if t.max_wait < t.tolerance:
         return (f"max_wait ({t.max_wait} s) must be >= tolerance ({t.tolerance} s), "
                 "or no frame can complete")
-    if t.time_jump_reset <= t.max_wait:
-        return (f"time_jump_reset ({t.time_jump_reset} s) must exceed max_wait "
-                f"({t.max_wait} s)")
+    if t.time_jump_reset <= t.tolerance:
+        return (f"time_jump_reset ({t.time_jump_reset} s) must exceed the tolerance "
+                f"({t.tolerance} s)")
     return None
 
 
