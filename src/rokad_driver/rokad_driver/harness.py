@@ -15,6 +15,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -65,6 +66,9 @@ class MockBench:
         self.states: list[RokadState] = []
         self.client.create_subscription(RokadState, "/rokad/state", self.states.append,
                                         PIPELINE_QOS)
+        self.diagnostics: list[DiagnosticArray] = []
+        self.client.create_subscription(DiagnosticArray, "/diagnostics",
+                                        self.diagnostics.append, 10)
         self.clients = {name: self.client.create_client(RokadRequest, f"/rokad/{name}")
                         for name in ("arm", "disarm", "clear_fault", "estop")}
         self.executor = SingleThreadedExecutor(context=context)

@@ -46,6 +46,8 @@ from rokad_driver.core.states import (
 )
 
 STATUS_IDS = (ID_STATUS_STATE, ID_STATUS_KNEE, ID_STATUS_MOTOR)
+#: resolution of HOST_COMMAND.TorqueLimit in config/rokad.dbc
+TORQUE_LIMIT_STEP = 0.5
 
 
 @dataclass(frozen=True)
@@ -277,9 +279,12 @@ class RokadHost:
             else:
                 self.shaper.reset()
                 tau = 0.0
-            self.commanded_torque = tau
             assisting = self.safety.assisting
             limit = min(target.torque_limit, TORQUE_MAX) if (assisting and target) else 0.0
+            # TorqueLimit travels in 0.5 N m steps: round it down and keep |tau| within it
+            limit = math.floor(limit / TORQUE_LIMIT_STEP) * TORQUE_LIMIT_STEP
+            tau = min(max(tau, -limit), limit)
+            self.commanded_torque = tau
             cmd = HostCommand(
                 mode=CommandMode.TORQUE if assisting else CommandMode.DISENGAGED,
                 clutch_engage=assisting,
