@@ -44,4 +44,5 @@
       secondary_stiffness: 80.0    # [N m/rad]
       damping: 2.0                 # [N m s/rad]
       command_duration: 0.05       # [s]
+    time_jump_reset: 1.0         # [s] a stamp this much older resets the controller (replay restart)
     diagnostics_period: 1.0

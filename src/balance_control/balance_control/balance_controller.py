@@ -164,9 +164,10 @@ class BalanceController(Node):
                 return
             last = self._last_output
             stance = last.decision.stance_side if last is not None else ""
-            silent = not math.isfinite(self._last_step_stamp) or (
-                stamp - self._last_step_stamp > 2.0 * self.recovery.config.phase.stale_after
-            )
+            age = stamp - self._last_step_stamp
+            # stance leg silent for a while, or the clock jumped back (replay restarted)
+            silent = not math.isfinite(age) or age > 2.0 * self.recovery.config.phase.stale_after
+            silent = silent or age < 0.0
             if side == stance or not stance or silent:
                 self._step(stamp)
 

@@ -144,6 +144,14 @@ PARAMETER_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("assist.secondary_stiffness", 80.0, "[N m/rad] K, secondary response", 0.0, 1000.0),
     ParamSpec("assist.damping", 2.0, "[N m s/rad] B in both responses", 0.0, 100.0),
     ParamSpec("assist.command_duration", 0.05, "[s] expiry of one AssistCommand", 0.001, 1.0),
+    ParamSpec(
+        "time_jump_reset",
+        1.0,
+        "[s] an input stamp this much older than the previous one resets the controller"
+        " (replay restarted); smaller steps back are rejected",
+        0.01,
+        100.0,
+    ),
     ParamSpec("diagnostics_period", 1.0, "[s] /diagnostics period", 0.1, 10.0, True),
 )
 
@@ -276,4 +284,5 @@ def build_recovery_config(values: dict[str, Any]) -> RecoveryConfig:
         device_side=str(values["assist.device_side"]),
         com_velocity_source=str(values["control.com_velocity_source"]),
         com_velocity_time_constant=_f(values, "control.com_velocity_time_constant"),
+        time_jump_reset=_f(values, "time_jump_reset"),
     )

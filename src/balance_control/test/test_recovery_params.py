@@ -284,3 +284,18 @@ def test_lagging_contact_patch_still_gives_the_stance() -> None:
     )
     out = rec.step(1.0)
     assert out.decision.stance_side == "left" and out.decision.phase == Phase.S1
+
+
+def test_clock_jump_back_resets_instead_of_rejecting_forever() -> None:
+    rec = make()
+    for i in range(10):
+        feed(rec, 5.0 + 0.01 * i, "right", hs=5.0)
+        rec.step(5.0 + 0.01 * i)
+    assert not rec.on_slip_state(
+        "right", 5.05, True, False, 0, 0, 0, 0, 0, 0, 1.2
+    )  # small step back
+    feed(rec, 0.5, "right", hs=0.4)  # replay restarted from the beginning
+    assert rec.time_jumps == 1
+    out = rec.step(0.5)
+    assert out.decision.stance_side == "right" and out.estimate is not None
+    assert rec.legs["right"].heel_strike == pytest.approx(0.4)

@@ -64,6 +64,7 @@ class RecoveryConfig:
     device_side: str = "right"
     com_velocity_source: str = "v_hip"
     com_velocity_time_constant: float = 0.02
+    time_jump_reset: float = 1.0
 
     def __post_init__(self) -> None:
         """Validate the choices that the component configs do not cover."""
@@ -76,6 +77,8 @@ class RecoveryConfig:
             )
         if not self.com_velocity_time_constant >= 0.0:
             raise ParameterError("com_velocity_time_constant must be >= 0")
+        if not self.time_jump_reset > 0.0:
+            raise ParameterError("time_jump_reset must be > 0")
 
 
 @dataclass(frozen=True)
@@ -108,8 +111,32 @@ class BalanceRecovery:
         self.assist = KneeAssistPlanner(config.assist)
         self.legs = {s: _LegData() for s in SIDES}
         self.rejected_inputs = 0
+        self.time_jumps = 0
         self._last_reference = ""
         self._last_prediction = math.nan
+
+    def reset(self) -> None:
+        """Forget every input and the controller state (e.g. after the clock jumped back)."""
+        self.tracker.reset()
+        self.controller.reset()
+        self.assist.reset()
+        self.legs = {s: _LegData() for s in SIDES}
+        self._last_reference = ""
+        self._last_prediction = math.nan
+
+    def _accept(self, stamp: float, previous: float) -> bool:
+        """Reject non-finite, repeated or slightly older stamps; reset on a large jump back."""
+        if not math.isfinite(stamp):
+            self.rejected_inputs += 1
+            return False
+        if math.isfinite(previous) and stamp <= previous:
+            if previous - stamp > self.config.time_jump_reset:
+                self.time_jumps += 1  # replay restarted or clock reset: start over
+                self.reset()
+                return True
+            self.rejected_inputs += 1
+            return False
+        return True
 
     # -- inputs ------------------------------------------------------------------------------
     def on_slip_state(
@@ -133,9 +160,9 @@ class BalanceRecovery:
         normal "no estimate" case, not an invalid state.
         """
         leg = self.legs[side]
-        if not math.isfinite(stamp) or (math.isfinite(leg.stamp) and stamp <= leg.stamp):
-            self.rejected_inputs += 1
+        if not self._accept(stamp, leg.stamp):
             return False
+        leg = self.legs[side]  # a reset replaces the leg records
         self._update_hip_velocity(leg, stamp, x_s, q1, q2, heel_strike_stamp)
         leg.stamp = stamp
         leg.detection = detection_stamp if detection_stamp > 0.0 else math.nan
@@ -177,11 +204,9 @@ class BalanceRecovery:
     ) -> bool:
         """Store a ContactPatch; returns False when stale or out of order."""
         leg = self.legs[side]
-        if not math.isfinite(stamp) or (
-            math.isfinite(leg.contact_stamp) and stamp <= leg.contact_stamp
-        ):
-            self.rejected_inputs += 1
+        if not self._accept(stamp, leg.contact_stamp):
             return False
+        leg = self.legs[side]
         leg.contact_stamp = stamp
         leg.cop_x = cop_x if in_contact else math.nan
         leg.normal_force = normal_force if in_contact else math.nan
