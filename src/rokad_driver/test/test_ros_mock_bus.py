@@ -146,3 +146,12 @@ def test_dead_notifier_is_detected(bench: MockBench) -> None:
     assert host is not None
     assert bench.wait_for(lambda: bool(host.safety.latched & Fault.CAN_ERROR), 1.0) is not None
     assert "notifier" in host.safety.last_event or host.safety.latched & Fault.STALE_STATUS
+
+
+def test_driver_shutdown_leaves_the_device_safe(bench: MockBench) -> None:
+    bench.arm_and_assist(TORQUE)
+    t0 = time.monotonic()
+    bench.driver.trigger_shutdown()
+    res = bench.wait_safe(horizon=1.0, since=t0)
+    assert res.device is not None and res.device <= 2 * WATCHDOG
+    assert bench.wait_for(lambda: bench.device()[0] in ("DISARMED", "FAULT"), 1.0) is not None
