@@ -45,4 +45,5 @@
       damping: 2.0                 # [N m s/rad]
       command_duration: 0.05       # [s]
     time_jump_reset: 1.0         # [s] a stamp this much older resets the controller (replay restart)
+    output_rate_idle: 100.0      # [Hz] outputs outside a recovery (every control step during one)
     diagnostics_period: 1.0

@@ -114,6 +114,7 @@ class BalanceController(Node):
         self._last_error = ""
         self._last_output: RecoveryOutput | None = None
         self._last_step_stamp = math.nan
+        self._last_publish: tuple[float, int, int] = (math.nan, -1, -1)
         self._step_costs: deque[float] = deque(maxlen=1000)
         period = float(self.get_parameter("diagnostics_period").value)
         self._diag_timer = self.create_timer(period, self._publish_diagnostics)
@@ -222,7 +223,20 @@ class BalanceController(Node):
             self._contradictions += 1
             self._period["contradictions"] += 1
             self._last_contradiction = "; ".join(out.decision.contradictions)
-        self._publish(out)
+        if self._should_publish(out):
+            self._publish(out)
+            self._last_publish = (out.stamp, int(out.decision.phase), int(out.assist.mode))
+
+    def _should_publish(self, out: RecoveryOutput) -> bool:
+        """Every step during a recovery or an engaged assist; otherwise at ``output_rate_idle``."""
+        if out.decision.slip_active or int(out.assist.mode) != 0:
+            return True
+        stamp, phase, mode = self._last_publish
+        if int(out.decision.phase) != phase or int(out.assist.mode) != mode:
+            return True
+        rate = float(self.get_parameter("output_rate_idle").value)
+        age = out.stamp - stamp
+        return not math.isfinite(age) or age < 0.0 or age >= 1.0 / rate - 1e-9
 
     def _header(self, msg: Any, stamp: float, frame: str) -> None:
         sec = math.floor(stamp)

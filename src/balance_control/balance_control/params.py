@@ -152,6 +152,13 @@ PARAMETER_SPECS: tuple[ParamSpec, ...] = (
         0.01,
         100.0,
     ),
+    ParamSpec(
+        "output_rate_idle",
+        100.0,
+        "[Hz] RecoveryTarget/AssistCommand rate outside a recovery (every step during one)",
+        1.0,
+        10000.0,
+    ),
     ParamSpec("diagnostics_period", 1.0, "[s] /diagnostics period", 0.1, 10.0, True),
 )
 

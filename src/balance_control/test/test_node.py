@@ -88,13 +88,18 @@ def test_node_slip_replay(ros_context) -> None:
                 pub_c.publish(c)
             time.sleep(0.002)
         deadline = time.time() + 10.0
-        while (len(commands) < 100 or not diags) and time.time() < deadline:
-            time.sleep(0.05)
+        seen = -1
+        while time.time() < deadline:  # until the outputs stop arriving
+            time.sleep(0.3)
+            if len(commands) == seen and len(targets) == seen and diags:
+                break
+            seen = len(commands)
     finally:
         ex.shutdown()
         node.destroy_node()
         io.destroy_node()
-    assert len(targets) >= 100 and len(commands) >= 100
+    # idle steps at output_rate_idle (100 Hz: every other 5 ms sample), every step in a recovery
+    assert 60 <= len(targets) <= 119 and len(commands) == len(targets)
     engaged = [c for c in commands if c.mode == AssistCommand.MODE_IMPEDANCE]
     assert engaged, "slip on the device leg must engage the assist"
     phases = {c.assist_phase for c in engaged}
