@@ -54,6 +54,17 @@ def until(bench: MockBench, predicate: Callable[[], bool], timeout: float = 1.0)
     return None if elapsed is None else start + elapsed
 
 
+def device_rise_time(bench: MockBench) -> float:
+    """Setpoint -> 90 % spring torque of the last step on the device's own (simulated) clock."""
+    with bench.sim.lock:
+        hist = list(bench.sim.device.telemetry.history)
+    t_on = next((t for t, a, _, _ in reversed(hist) if a <= 0.05), None)
+    if t_on is None:
+        return float("nan")
+    t90 = next((t for t, _, s, _ in hist if t > t_on and s >= 0.9 * STEP), None)
+    return float("nan") if t90 is None else t90 - t_on
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=30)
@@ -64,6 +75,7 @@ def main() -> None:
     bench = MockBench(ctx, watchdog=0.1)
     setpoint: list[float] = []
     torque: list[float] = []
+    rise: list[float] = []
     try:
         bench.wait_link()
         bench.call("arm")
@@ -80,6 +92,7 @@ def main() -> None:
             if first is not None and t_set is not None and t_tq is not None:
                 setpoint.append(t_set - first)
                 torque.append(t_tq - first)
+                rise.append(device_rise_time(bench))
             bench.stop_assist()
             bench.start_assist(0.0)
             bench.wait_for(lambda: abs(bench.device()[1]) < 1.0, 1.0)
@@ -87,6 +100,7 @@ def main() -> None:
         times = list(drv.loop_times)
         host = drv.host
         state = host.safety.state.name if host else "?"
+        event = host.safety.last_event if host else ""
     finally:
         bench.close()
         rclpy.try_shutdown(context=ctx)
@@ -95,7 +109,7 @@ def main() -> None:
     jitter = [abs(p - nominal) for p in periods]
     sim_set, sim_tq = simulated_time_latency()
     print(f"rokad_driver latency bench ({len(setpoint)}/{args.steps} steps of {STEP:.0f} N m, "
-          f"final host state {state}, load average {os.getloadavg()[0]:.2f} on "
+          f"final host state {state} ({event}), load average {os.getloadavg()[0]:.2f} on "
           f"{os.cpu_count()} CPUs)")
     print("| quantity | p50 [ms] | p99 [ms] | max [ms] |")
     print("| --- | --- | --- | --- |")
@@ -103,6 +117,9 @@ def main() -> None:
                        ("AssistCommand -> 90 % torque at the simulated knee", torque)):
         print(f"| {name} | {1e3 * percentile(vals, 0.5):.2f} | {1e3 * percentile(vals, 0.99):.2f}"
               f" | {1e3 * max(vals, default=float('nan')):.2f} |")
+    print(f"| device setpoint -> 90 % torque on the sim's clock (SEA + knee dynamics) "
+          f"| {1e3 * percentile(rise, 0.5):.2f} | {1e3 * percentile(rise, 0.99):.2f} "
+          f"| {1e3 * max(rise, default=float('nan')):.2f} |")
     print(f"| command loop period (nominal 2 ms, {len(periods)} periods) "
           f"| {1e3 * percentile(periods, 0.5):.3f} | {1e3 * percentile(periods, 0.99):.3f} "
           f"| {1e3 * max(periods, default=float('nan')):.3f} |")
