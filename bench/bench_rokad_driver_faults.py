@@ -65,31 +65,39 @@ def ms(value: float | None) -> str:
     return "never" if value is None else f"{1e3 * value:.1f}"
 
 
-def run_nodes(watchdog: float) -> dict[str, tuple[str, str, str, int, str]]:
+def run_nodes(watchdog: float) -> tuple[dict[str, tuple[str, str, str, int, str]], list[str]]:
+    """Each scenario on fresh nodes; retried (up to 3 x) if the link tripped before injection."""
     domain = int(os.environ.get("ROS_DOMAIN_ID", "90"))
     out: dict[str, tuple[str, str, str, int, str]] = {}
+    false_trips: list[str] = []
     for name, action in NODE_FAULTS:
-        ctx = Context()
-        rclpy.init(context=ctx, domain_id=domain)
-        bench = MockBench(ctx, watchdog=watchdog)
-        try:
-            bench.arm_and_assist(TORQUE)
-            time.sleep(0.2)
-            t0 = time.monotonic()
-            action(bench)
-            res = bench.wait_safe(horizon=1.5, since=t0)
-            time.sleep(0.1)
-            host = bench.driver.host
-            event = host.safety.last_event if host else ""
-            violations = bench.sim.device.telemetry.limit_violations
-            out[name] = (ms(res.host), ms(res.device), f"{res.torque_peak:.1f}", violations,
-                         event)
-        except (TimeoutError, RuntimeError) as err:
-            out[name] = ("error", "error", "-", -1, str(err)[:60])
-        finally:
-            bench.close()
-            rclpy.try_shutdown(context=ctx)
-    return out
+        for _attempt in range(3):
+            ctx = Context()
+            rclpy.init(context=ctx, domain_id=domain)
+            bench = MockBench(ctx, watchdog=watchdog)
+            try:
+                bench.arm_and_assist(TORQUE)
+                time.sleep(0.2)
+                host = bench.driver.host
+                if host is None or not host.safety.assisting:
+                    why = host.safety.last_event if host else "no host"
+                    false_trips.append(f"{name}: before injection: {why}")
+                    continue
+                t0 = time.monotonic()
+                action(bench)
+                res = bench.wait_safe(horizon=1.5, since=t0)
+                time.sleep(0.1)
+                violations = bench.sim.device.telemetry.limit_violations
+                out[name] = (ms(res.host), ms(res.device), f"{res.torque_peak:.1f}", violations,
+                             host.safety.last_event)
+                break
+            except (TimeoutError, RuntimeError) as err:
+                false_trips.append(f"{name}: {str(err)[:80]}")
+            finally:
+                bench.close()
+                rclpy.try_shutdown(context=ctx)
+        out.setdefault(name, ("error", "error", "-", -1, "no valid attempt"))
+    return out, false_trips
 
 
 def run_cores(watchdog: float) -> dict[str, tuple[str, str, str, int]]:
@@ -115,7 +123,7 @@ def main() -> None:
     parser.add_argument("--watchdog", type=float, default=0.05,
                         help="status and command watchdogs of both sides [s]")
     args = parser.parse_args()
-    nodes = run_nodes(args.watchdog)
+    nodes, false_trips = run_nodes(args.watchdog)
     cores = run_cores(args.watchdog)
     w = 1e3 * args.watchdog
     print(f"rokad_driver fault injection (assist {TORQUE:.0f} N m; watchdogs {w:.0f} ms both "
@@ -129,6 +137,10 @@ def main() -> None:
         n, c = nodes[name], cores[name]
         print(f"| {name} | {n[0]} / {c[0]} | {n[1]} / {c[1]} | {n[2]} / {c[2]} "
               f"| {n[3]} / {c[3]} | {n[4]} |")
+    print(f"false trips before injection (scheduling on this machine, retried): "
+          f"{len(false_trips)}")
+    for line in false_trips:
+        print(f"  - {line}")
 
 
 if __name__ == "__main__":

@@ -74,6 +74,8 @@ FAULTS = [
 def test_fault_reaches_safe_state_on_both_sides(bench: MockBench, name: str, action: Any,
                                                 bit: Fault) -> None:
     bench.arm_and_assist(TORQUE)
+    host = bench.driver.host
+    assert host is not None and host.safety.assisting, host.safety.last_event if host else ""
     t0 = time.monotonic()
     action(bench)
     res = bench.wait_safe(horizon=1.0, since=t0)
@@ -82,8 +84,6 @@ def test_fault_reaches_safe_state_on_both_sides(bench: MockBench, name: str, act
     assert res.host is not None and res.host <= 2 * WATCHDOG
     assert res.device is not None and res.device <= 2 * WATCHDOG
     assert res.applied_peak <= TORQUE + 1e-6
-    host = bench.driver.host
-    assert host is not None
     if bit:
         assert bench.wait_for(lambda: bool(host.safety.faults & bit), 0.5) is not None
     assert bench.wait_for(lambda: bench.device()[1] == 0.0, 0.5) is not None  # clutch released
