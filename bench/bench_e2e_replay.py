@@ -1,0 +1,210 @@
+"""Replay a 1 kHz gait_sim trial as fast as possible through the whole graph: speed and
+message counts in vs out.
+
+    python bench/bench_e2e_replay.py [--bag TRIAL] [--single-process] [--keep DIR]
+
+Starts ``slip_pipeline launch config/pipeline_full.yaml`` (every node of the graph, rokad
+pair in one process), ``slip_bag record --all`` of the pipeline's outputs, then
+``slip_bag play --fast --clock`` (lossless flow-controlled fast mode, waits for the
+subscribers). A probe node in this process notes the wall time of the first and of the last
+output message (/{side}/slip_state, /{side}/contact_patch, /rokad/assist_command), which gives
+the processing time of the whole bag; speed = bag duration / that time (target >= 5x real time).
+
+Counts: every replayed input must come out once (expected = inputs of that stage):
+/{side}/imu/leg and /{side}/slip_state = IMU frames of that leg, /{side}/shoe/state and
+/{side}/contact_patch = shoe frames; /balance/recovery_target = /rokad/assist_command (one of
+each per control step). "lost" = expected - recorded. The recorder is part of the measurement
+(a recorder that cannot keep up shows as loss). Prints the load average (shared machine) and
+runs ``slip_eval report`` on the recording.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+DOMAIN = int(os.environ.get("SLIPGUARD_BENCH_DOMAIN", "98"))
+RAW_EXCLUDE = ("^/(left|right)/(imu/(thigh|shank|heel)|shoe/(heel_wrench|forefoot_wrench|"
+               "pressure$))")
+
+
+def trial_bag(arg: str | None) -> Path:
+    """The trial to replay (bags/demo_slip.mcap, simulated to /tmp if there is none)."""
+    if arg:
+        return Path(arg)
+    bag = ROOT / "bags" / "demo_slip.mcap"
+    if bag.is_file():
+        return bag
+    out = Path(tempfile.gettempdir()) / "slipguard_bench_e2e_trial.mcap"
+    if not out.is_file():
+        subprocess.run(["gait_sim", "trial", "-o", str(out), "--scenario", "slip", "--mu", "0.05",
+                        "--speed", "1.2", "--seed", "3", "--duration", "4"], check=True)
+    return out
+
+
+def counts(bag: Path) -> tuple[dict[str, int], float]:
+    """Messages per topic and duration [s] of a bag."""
+    from slip_bringup.bag_io import BagReader
+
+    r = BagReader(bag)
+    n = {ti.topic: int(ti.count) for ti in r.topics()}
+    return n, (r.end_ns - r.start_ns) * 1e-9
+
+
+class Probe:
+    """First/last arrival of the pipeline outputs (raw subscriptions: no deserialization)."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        from slip_msgs.msg import AssistCommand, ContactPatch, SlipState
+
+        self.ctx = Context()
+        rclpy.init(context=self.ctx, domain_id=DOMAIN)
+        self.node = rclpy.create_node("e2e_replay_probe", context=self.ctx)
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.first = self.last = 0.0
+        self.n = 0
+        for side in ("left", "right"):
+            self.node.create_subscription(SlipState, f"/{side}/slip_state", self._cb, qos,
+                                          raw=True)
+            self.node.create_subscription(ContactPatch, f"/{side}/contact_patch", self._cb, qos,
+                                          raw=True)
+        self.node.create_subscription(AssistCommand, "/rokad/assist_command", self._cb, qos,
+                                      raw=True)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+        self.thread = threading.Thread(target=self.ex.spin, daemon=True)
+        self.thread.start()
+
+    def _cb(self, _data: bytes) -> None:
+        now = time.monotonic()
+        if not self.n:
+            self.first = now
+        self.last = now
+        self.n += 1
+
+    def close(self) -> None:
+        import rclpy
+
+        self.ex.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+
+def stop(proc: subprocess.Popen[Any], timeout: float = 30.0) -> None:
+    """SIGINT the process group, then SIGKILL."""
+    if proc.poll() is not None:
+        return
+    os.killpg(proc.pid, signal.SIGINT)
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--bag", default=None)
+    ap.add_argument("--single-process", action="store_true")
+    ap.add_argument("--keep", default=None, help="keep the recording and report in DIR")
+    args = ap.parse_args()
+    bag = trial_bag(args.bag)
+    tmp = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="e2e_replay_"))
+    tmp.mkdir(parents=True, exist_ok=True)
+    rec_path = tmp / "recorded.mcap"
+    rec_path.unlink(missing_ok=True)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               PYTHONUNBUFFERED="1")
+    graph = ROOT / "config" / "pipeline_full.yaml"
+    mode = "single-process" if args.single_process else "multi-process"
+    print(f"bench_e2e_replay: {bag.name} through {graph.name} ({mode}), domain {DOMAIN}, "
+          f"load average before {', '.join(f'{x:.1f}' for x in os.getloadavg())}", flush=True)
+    with open(tmp / "pipeline.log", "w") as plog, open(tmp / "record.log", "w") as rlog:
+        cmd = ["slip_pipeline", "launch", str(graph)] + (
+            ["--single-process"] if args.single_process else [])
+        pipe = subprocess.Popen(cmd, env=env, stdout=plog, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+        rec = subprocess.Popen(["slip_bag", "record", "-o", str(rec_path), "--all",
+                                "--exclude", RAW_EXCLUDE, "--drain", "5"], env=env,
+                               stdout=rlog, stderr=subprocess.STDOUT, start_new_session=True)
+        probe = Probe()
+        try:
+            t0 = time.monotonic()
+            play = subprocess.run(
+                ["slip_bag", "play", str(bag), "--fast", "--clock", "--wait-for-subscribers",
+                 "1", "--settle", "1.0", "--wait-timeout", "180", "--ack-timeout", "120", "-q"],
+                env=env, capture_output=True, text=True, timeout=900)
+            t_play = time.monotonic() - t0
+            # wait for the outputs to stop coming (the graph drains its queues)
+            last_n, quiet = -1, 0.0
+            while quiet < 3.0 and time.monotonic() - t0 < 1200:
+                time.sleep(0.5)
+                quiet = quiet + 0.5 if probe.n == last_n else 0.0
+                last_n = probe.n
+            load = os.getloadavg()
+        finally:
+            stop(rec, 60.0)
+            stop(pipe)
+            probe.close()
+    m = re.search(r"published (\d+) messages in ([\d.]+) s .*acknowledged ([\d.]+) s later",
+                  play.stdout)
+    n_in, dur = counts(bag)
+    print(f"play: exit {play.returncode}, {t_play:.1f} s wall including start-up; "
+          + (f"{m.group(1)} messages in {m.group(2)} s, acked {m.group(3)} s later"
+             if m else f"no summary: {play.stdout[-300:]} {play.stderr[-300:]}"))
+    window = probe.last - probe.first
+    speed = dur / window if window > 0 else float("nan")
+    print(f"processing: first to last output {window:.2f} s for {dur:.2f} s of bag -> "
+          f"{speed:.2f}x real time (target >= 5x); load average after "
+          f"{', '.join(f'{x:.1f}' for x in load)}")
+    if not rec_path.is_file():
+        print(f"no recording (see {tmp / 'record.log'})")
+        return
+    n_out, _ = counts(rec_path)
+    rows = []
+    for side in ("left", "right"):
+        frames = n_in.get(f"/{side}/imu/heel", 0)
+        shoe = n_in.get(f"/{side}/shoe/pressure", 0)
+        rows += [(f"/{side}/imu/leg", frames), (f"/{side}/slip_state", frames),
+                 (f"/{side}/gait_event", None), (f"/{side}/shoe/state", shoe),
+                 (f"/{side}/contact_patch", shoe), (f"/{side}/contact_patch/image", None)]
+    steps = n_out.get("/rokad/assist_command", 0)
+    rows += [("/balance/recovery_target", steps), ("/rokad/assist_command", None),
+             ("/rokad/state", None), ("/rokad/joint_states", None), ("/diagnostics", None)]
+    lost_total = 0
+    print(f"{'topic':34s} {'expected':>9s} {'recorded':>9s} {'lost':>6s}")
+    for topic, exp in rows:
+        got = n_out.get(topic, 0)
+        lost = "" if exp is None else str(exp - got)
+        if exp is not None:
+            lost_total += max(exp - got, 0)
+        print(f"{topic:34s} {'' if exp is None else exp:>9} {got:>9d} {lost:>6s}")
+    print(f"messages lost (expected - recorded, over the topics with an expectation): "
+          f"{lost_total}")
+    report = subprocess.run(["slip_eval", "report", "--recorded", str(rec_path), "--truth",
+                             str(bag), "--out", str(tmp / "report")], env=env,
+                            capture_output=True, text=True)
+    print(report.stdout.strip() or report.stderr.strip()[-500:])
+    if not args.keep:
+        shutil.rmtree(tmp, ignore_errors=True)
+    sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()
