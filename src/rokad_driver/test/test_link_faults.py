@@ -8,9 +8,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import can
 import pytest
 from rokad_driver.core.device import DeviceParams
-from rokad_driver.core.host import HostConfig
+from rokad_driver.core.host import HostConfig, RokadHost
 from rokad_driver.core.link import SimulatedLink, feedforward_target
 from rokad_driver.core.protocol import RokadProtocol
 from rokad_driver.core.safety import SafetyConfig
@@ -128,3 +129,24 @@ def test_host_never_sends_torque_when_device_status_is_missing() -> None:
     lk.target = lambda t: feedforward_target(t, 50.0)
     lk.run(0.2)
     assert lk.device.telemetry.max_applied_torque == 0.0
+
+
+def test_second_host_on_the_bus_is_a_fault() -> None:
+    lk = make_link()
+    intruder = RokadHost(PROTO)
+    for frame in intruder.tick(lk.t, lk.t):
+        lk.host.on_can_message(frame, lk.t)
+    assert lk.host.safety.state == RokadStateId.FAULT
+    assert "another host" in lk.host.safety.last_event
+    lk.run(0.01)
+    assert not lk.host.safety.assisting and lk.device.state != RokadStateId.ASSISTING
+
+
+def test_foreign_frames_are_ignored() -> None:
+    lk = make_link()
+    lk.host.on_can_message(can.Message(arbitration_id=0x3FF, data=bytes(8),
+                                       is_extended_id=False), lk.t)
+    lk.host.on_can_message(can.Message(arbitration_id=0x100, data=bytes(8),
+                                       is_extended_id=True), lk.t)
+    lk.cycle()
+    assert lk.host.safety.assisting and lk.host.counts["foreign_frames"] == 2

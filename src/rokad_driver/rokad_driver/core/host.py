@@ -206,8 +206,14 @@ class RokadHost:
                     self.safety.fault(now, Fault.CAN_ERROR,
                                       f"CAN error frame 0x{msg.arbitration_id:X}")
                 return
-            if not self.protocol.is_rokad_id(msg.arbitration_id) or msg.arbitration_id in (
-                    ID_HOST_COMMAND, ID_HOST_HEARTBEAT):
+            if msg.arbitration_id in (ID_HOST_COMMAND, ID_HOST_HEARTBEAT) and \
+                    not msg.is_extended_id:
+                # our own frames are not echoed (receive_own_messages off): a second host
+                # is commanding the same device
+                self.safety.fault(now, Fault.CAN_ERROR,
+                                  f"another host sends 0x{msg.arbitration_id:X} on this bus")
+                return
+            if not self.protocol.is_rokad_id(msg.arbitration_id) or msg.is_extended_id:
                 self.counts["foreign_frames"] += 1
                 return
             try:
