@@ -90,26 +90,31 @@ class CdrWriter:
         return bytes(self.buf)
 
 
+def header_prefix(stamp_ns: int, frame_id: str, align: int = 8) -> bytes:
+    """Encapsulation + std_msgs/Header, padded so that the next field is ``align``-aligned."""
+    data = frame_id.encode()
+    out = (_ENCAPSULATION + struct.pack("<iI", stamp_ns // 1_000_000_000,
+                                        stamp_ns % 1_000_000_000)
+           + struct.pack("<I", len(data) + 1) + data + b"\x00")
+    pad = (-(len(out) - 4)) % align
+    return out + b"\x00" * pad
+
+
+_IMU_BODY = struct.Struct("<4d9d3d9d3d9d")
+_WRENCH_BODY = struct.Struct("<6d")
+_IMU_ORIENTATION = (0.0, 0.0, 0.0, 1.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
 def imu(stamp_ns: int, frame_id: str, gyro: Sequence[float], accel: Sequence[float],
         gyro_cov: Sequence[float], accel_cov: Sequence[float]) -> bytes:
     """sensor_msgs/Imu without orientation (orientation_covariance[0] = -1)."""
-    w = CdrWriter()
-    w.header(stamp_ns, frame_id)
-    w.f64(0.0, 0.0, 0.0, 1.0)
-    w.f64(-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    w.f64(*gyro)
-    w.f64(*gyro_cov)
-    w.f64(*accel)
-    w.f64(*accel_cov)
-    return w.bytes()
+    return header_prefix(stamp_ns, frame_id) + _IMU_BODY.pack(
+        *_IMU_ORIENTATION, *gyro, *gyro_cov, *accel, *accel_cov)
 
 
 def wrench_stamped(stamp_ns: int, frame_id: str, wrench: Sequence[float]) -> bytes:
     """geometry_msgs/WrenchStamped from [Fx, Fy, Fz, Mx, My, Mz]."""
-    w = CdrWriter()
-    w.header(stamp_ns, frame_id)
-    w.f64(*wrench)
-    return w.bytes()
+    return header_prefix(stamp_ns, frame_id) + _WRENCH_BODY.pack(*wrench)
 
 
 def pressure_array(stamp_ns: int, frame_id: str, pressure: Sequence[float],

@@ -5,6 +5,7 @@ Examples::
     gait_sim trial -o bags/slip.mcap --scenario slip --mu 0.05 --speed 1.2 --seed 3
     gait_sim --scenario normal --speed 1.4 --rate 100 --duration 10 -o normal.mcap
     gait_sim batch --out bags/dataset --normal-steps 200 --slips 40 --seed 1 --workers 2
+    gait_sim benchmark --out bags/benchmark       # the fixed benchmark set of bags/README.md
     gait_sim node --speed 1.2 --rate 200        # publish live with /clock
 
 Same arguments and seed give the same bytes.
@@ -65,6 +66,8 @@ def add_trial_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--subject", default=None, help="subject params file (config/subject.yaml)")
     p.add_argument("--shoe", default=None, help="shoe geometry (config/shoe_geometry.yaml)")
     p.add_argument("--config", default=None, help="gait_sim params file (config/gait_sim.yaml)")
+    p.add_argument("--dt", type=float, default=None,
+                   help="physics step [s] (default 0.001; 0.002 is ~2x faster, rate <= 500)")
     p.add_argument("--no-noise", action="store_true", help="ideal sensors")
     p.add_argument("--no-harness", action="store_true", help="no hip guide force")
 
@@ -74,7 +77,7 @@ def config_from_args(a: argparse.Namespace) -> TrialConfig:
     cfg = load_config(a.config or _default_path("gait_sim.yaml"),
                       a.subject or _default_path("subject.yaml"),
                       a.shoe or _default_path("shoe_geometry.yaml"))
-    for key in ("speed", "rate", "duration", "seed", "reaction_delay"):
+    for key in ("speed", "rate", "duration", "seed", "reaction_delay", "dt"):
         value = getattr(a, key)
         if value is not None:
             setattr(cfg, key, value)
@@ -152,6 +155,56 @@ def batch_jobs(a: argparse.Namespace, base: TrialConfig) -> list[tuple[TrialConf
     return jobs
 
 
+BENCHMARK_SET: list[tuple[str, dict[str, Any]]] = [
+    # name, TrialConfig overrides (slip: (mu_d, patch length, side), reaction delay)
+    ("normal_v1.0_100hz", {"speed": 1.0, "rate": 100.0, "duration": 10.0}),
+    ("normal_v1.2_100hz", {"speed": 1.2, "rate": 100.0, "duration": 10.0}),
+    ("normal_v1.5_100hz", {"speed": 1.5, "rate": 100.0, "duration": 10.0}),
+    ("normal_v1.2_1khz", {"speed": 1.2, "rate": 1000.0, "duration": 6.0}),
+    ("slip_mu0.05_recovered_left_100hz", {"slip": (0.05, 0.3, "left"), "rate": 100.0}),
+    ("slip_mu0.05_fall_left_100hz", {"slip": (0.05, 0.6, "left"), "rate": 100.0}),
+    ("slip_mu0.10_recovered_right_100hz", {"slip": (0.1, 0.3, "right"), "rate": 100.0}),
+    ("slip_mu0.05_fall_right_100hz", {"slip": (0.05, 0.8, "right"), "rate": 100.0}),
+    ("slip_mu0.10_recovered_left_1khz", {"slip": (0.1, 0.4, "left"), "rate": 1000.0,
+                                         "reaction_delay": 0.15}),
+    ("slip_mu0.05_fall_left_1khz", {"slip": (0.05, 0.6, "left"), "rate": 1000.0}),
+]
+
+
+def cmd_benchmark(a: argparse.Namespace) -> int:
+    """``gait_sim benchmark``: the fixed benchmark set of bags/README.md (+ index.json)."""
+    base = load_config(a.config or _default_path("gait_sim.yaml"),
+                       a.subject or _default_path("subject.yaml"),
+                       a.shoe or _default_path("shoe_geometry.yaml"))
+    jobs: list[tuple[TrialConfig, str]] = []
+    for k, (name, over) in enumerate(BENCHMARK_SET):
+        o = dict(over)
+        slip = o.pop("slip", None)
+        cfg = replace(base, seed=a.seed + k, duration=o.pop("duration", 8.0), **o)
+        if slip is not None:
+            mu_d, length, side = slip
+            cfg.slip = SlipConfig(side=side, step=3, mu_static=PATCH_STATIC[mu_d],
+                                  mu_dynamic=mu_d, length=length)
+        jobs.append((cfg, str(Path(a.out) / f"{name}.mcap")))
+    return _run_jobs(jobs, a.out, a.workers)
+
+
+def _run_jobs(jobs: list[tuple[TrialConfig, str]], out: str, workers: int) -> int:
+    Path(out).mkdir(parents=True, exist_ok=True)
+    rows: list[dict[str, Any]] = [{} for _ in jobs]
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(run_one, cfg, path): k for k, (cfg, path) in enumerate(jobs)}
+        for done, fut in enumerate(as_completed(futures), start=1):
+            k = futures[fut]
+            rows[k] = fut.result()
+            r = rows[k]
+            print(f"[{done}/{len(jobs)}] {r['file']} {r['outcome']} "
+                  f"({time.perf_counter() - t0:.0f} s)", flush=True)
+    (Path(out) / "index.json").write_text(json.dumps(rows, indent=1, default=str))
+    return 0
+
+
 def cmd_batch(a: argparse.Namespace) -> int:
     """``gait_sim batch``: a dataset of bags plus ``index.json``, on several processes."""
     base = load_config(a.config or _default_path("gait_sim.yaml"),
@@ -160,19 +213,7 @@ def cmd_batch(a: argparse.Namespace) -> int:
     if a.rate is not None:
         base.rate = a.rate
     jobs = batch_jobs(a, base)
-    Path(a.out).mkdir(parents=True, exist_ok=True)
-    rows: list[dict[str, Any]] = [{} for _ in jobs]
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=a.workers) as pool:
-        futures = {pool.submit(run_one, cfg, path): k for k, (cfg, path) in enumerate(jobs)}
-        for done, fut in enumerate(as_completed(futures), start=1):
-            k = futures[fut]
-            rows[k] = fut.result()
-            r = rows[k]
-            print(f"[{done}/{len(jobs)}] {r['file']} {r['outcome']} "
-                  f"({time.perf_counter() - t0:.0f} s)", flush=True)
-    (Path(a.out) / "index.json").write_text(json.dumps(rows, indent=1, default=str))
-    return 0
+    return _run_jobs(jobs, a.out, a.workers)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -182,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
         from gait_sim.node import main as node_main
 
         return node_main(argv)
-    if not argv or argv[0] not in ("trial", "batch", "node", "-h", "--help"):
+    if not argv or argv[0] not in ("trial", "batch", "benchmark", "node", "-h", "--help"):
         argv = ["trial", *argv]   # the issue's form: gait_sim --scenario slip ... -o FILE
     parser = argparse.ArgumentParser(prog="gait_sim", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -200,6 +241,13 @@ def main(argv: list[str] | None = None) -> int:
     pb.add_argument("--subject", default=None)
     pb.add_argument("--shoe", default=None)
     pb.add_argument("--config", default=None)
+    pk = sub.add_parser("benchmark", help="write the fixed benchmark set (bags/README.md)")
+    pk.add_argument("--out", default="bags/benchmark", help="output directory")
+    pk.add_argument("--seed", type=int, default=0)
+    pk.add_argument("--workers", type=int, default=2)
+    pk.add_argument("--subject", default=None)
+    pk.add_argument("--shoe", default=None)
+    pk.add_argument("--config", default=None)
     pn = sub.add_parser("node", help="publish a trial live (ROS 2, /clock)")
     add_trial_args(pn)
     pn.add_argument("--realtime-factor", type=float, default=1.0)
@@ -209,6 +257,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_trial(a)
         if a.cmd == "batch":
             return cmd_batch(a)
+        if a.cmd == "benchmark":
+            return cmd_benchmark(a)
         from gait_sim.node import run_node
 
         return run_node(config_from_args(a), a.realtime_factor)

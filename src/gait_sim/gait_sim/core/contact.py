@@ -9,7 +9,8 @@ sticks, a stiff tangential spring ties it to its anchor (``F_t = -k_t (x - x_a) 
 the stick phase has only elastic (sub-millimetre) drift. Once the required friction exceeds
 the available static friction, ``|F_t| > μ_s F_n``, the point slides with
 ``F_t = -sign(ẋ) μ(ẋ) F_n``, ``μ(v) = μ_d + (μ_s - μ_d) exp(-(v / v_s)²)`` - the seed's slip
-law ``F_x = -μ F_n`` (4.14) - and re-sticks when its velocity falls to ``v_stick`` or
+law ``F_x = -μ F_n`` (ch. 4.3, the kinetic constraint of (4.9)-(4.12)) - and
+re-sticks when its velocity falls to ``v_stick`` or
 reverses. The anchor follows a sliding point so that sticking resumes without a force step.
 
 The floor is z = 0 in world axes, split along x into patches with their own μ_s / μ_d.

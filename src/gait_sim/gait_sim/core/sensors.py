@@ -138,6 +138,9 @@ class ImuArray:
             s.frame = s.frame @ rpy_matrix(*rpy)
             s.accel_bias = rng.normal(0.0, noise.accel_bias, 3)
             s.gyro_bias = rng.normal(0.0, noise.gyro_bias, 3)
+        self._frames = np.array([s.frame for s in sensors])
+        self._abias = np.array([s.accel_bias for s in sensors]).reshape(-1, 3)
+        self._gbias = np.array([s.gyro_bias for s in sensors]).reshape(-1, 3)
 
     def read(self, theta: Array, omega: Array, accel: Array, period: float,
              noisy: bool = True) -> tuple[Array, Array]:
@@ -151,21 +154,22 @@ class ImuArray:
             noisy: False gives the ideal reading (for tests).
         """
         n = len(self.sensors)
-        f = np.zeros((n, 3))
-        w = np.zeros((n, 3))
-        nz = self.noise
-        for k, s in enumerate(self.sensors):
-            R = pitch_matrix(float(theta[k])) @ s.frame
-            f_world = np.array([accel[k, 0], 0.0, accel[k, 1] + 9.81])
-            w_world = np.array([0.0, omega[k], 0.0])
-            f[k] = R.T @ f_world
-            w[k] = R.T @ w_world
-            if noisy:
-                sq = math.sqrt(period)
-                s.accel_bias = s.accel_bias + self.rng.normal(0.0, nz.accel_drift * sq, 3)
-                s.gyro_bias = s.gyro_bias + self.rng.normal(0.0, nz.gyro_drift * sq, 3)
-                f[k] += s.accel_bias + self.rng.normal(0.0, nz.accel_noise, 3)
-                w[k] += s.gyro_bias + self.rng.normal(0.0, nz.gyro_noise, 3)
+        c, s_ = np.cos(theta), np.sin(theta)
+        # world vectors (3D: x forward, y left, z up) rotated into the segment frame by Rᵀ(θ)
+        fx, fz = accel[:, 0], accel[:, 1] + 9.81
+        seg_f = np.stack((c * fx - s_ * fz, np.zeros(n), s_ * fx + c * fz), axis=1)
+        seg_w = np.zeros((n, 3))
+        seg_w[:, 1] = omega
+        # then into each sensor frame (mounting × misalignment): Fᵀ v
+        f = np.einsum("nji,nj->ni", self._frames, seg_f)
+        w = np.einsum("nji,nj->ni", self._frames, seg_w)
+        if noisy:
+            nz = self.noise
+            sq = math.sqrt(period)
+            self._abias += self.rng.normal(0.0, nz.accel_drift * sq, (n, 3))
+            self._gbias += self.rng.normal(0.0, nz.gyro_drift * sq, (n, 3))
+            f += self._abias + self.rng.normal(0.0, nz.accel_noise, (n, 3))
+            w += self._gbias + self.rng.normal(0.0, nz.gyro_noise, (n, 3))
         return f, w
 
     def stamps(self, t: float) -> tuple[Array, NDArray[np.bool_]]:

@@ -1,0 +1,147 @@
+"""gait_sim gait and slip figures: double stance, joint-angle RMS against the Fukuchi et al.
+(2018) reference, vertical GRF, required COF, and the benchmark slips (x_s, peak ẋ_s, outcome).
+
+Run: python bench/bench_gait_sim_gait.py [--duration 10] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+import numpy as np
+from gait_sim.core.gait_reference import GaitReference
+from gait_sim.core.ground_truth import HEEL_STRIKE, TOE_OFF
+from gait_sim.core.trial import SlipConfig, Trial, TrialConfig
+
+BW = 75.0 * 9.81
+
+
+def normal_walk(speed: float, duration: float) -> dict[str, Any]:
+    tr = Trial(TrialConfig(duration=duration, rate=1000.0, speed=speed, noisy=False))
+    t, ja, fz, fx, inc = [], [], [], [], []
+    hs: list[float] = []
+    to: list[float] = []
+    for fr in tr.run():
+        t.append(fr.t)
+        ja.append(fr.joint_angles[:3])
+        f = fr.feet["left"]
+        fz.append(f.normal_force)
+        fx.append(f.friction_force)
+        inc.append([fr.feet[s].in_contact for s in ("left", "right")])
+        for e in fr.events:
+            if e.side == "left" and e.kind == HEEL_STRIKE:
+                hs.append(e.t)
+            if e.side == "left" and e.kind == TOE_OFF:
+                to.append(e.t)
+    ta = np.array(t)
+    ja_a = np.degrees(np.array(ja))
+    fz_a, fx_a = np.array(fz), np.array(fx)
+    inc_a = np.array(inc)
+    steady = [h for h in hs if h > 3.0]
+    strides = list(itertools.pairwise(steady))
+    ref = GaitReference.load()
+    grid = np.linspace(0.0, 1.0, 101, endpoint=False)
+    curves = []
+    for a, b in strides:
+        m = (ta >= a) & (ta < b)
+        ph = (ta[m] - a) / (b - a)
+        curves.append([np.interp(grid, ph, ja_a[m, k]) for k in range(3)])
+    mean = np.mean(np.array(curves), axis=0)
+    refc = np.degrees(np.array([[-ref.exact("thigh", p)[0] for p in grid],
+                                [ref.exact("knee", p)[0] for p in grid],
+                                [ref.exact("ankle", p)[0] for p in grid]]))
+    rms = np.sqrt(np.mean((mean - refc) ** 2, axis=1))
+    m = ta > 3.0
+    ds = float(np.mean(inc_a[m, 0] & inc_a[m, 1]))
+    stance = []
+    peaks1, peaks2, valley, rcof = [], [], [], []
+    for a, b in strides:
+        off = [x for x in to if a < x < b]
+        if not off:
+            continue
+        stance.append((off[0] - a) / (b - a))
+        sm = (ta >= a) & (ta < off[0])
+        st = ta[sm]
+        load = fz_a[sm] / BW
+        rel = (st - a) / (off[0] - a)
+        peaks1.append(float(load[(rel > 0.1) & (rel < 0.4)].max()))
+        peaks2.append(float(load[(rel > 0.6) & (rel < 0.95)].max()))
+        valley.append(float(load[(rel > 0.35) & (rel < 0.65)].min()))
+        mid = (rel > 0.2) & (rel < 0.8)
+        rcof.append(float(np.max(np.abs(fx_a[sm][mid]) / np.maximum(fz_a[sm][mid], 1.0))))
+    return {"speed": speed, "mean_speed": tr.summary.mean_speed, "ds": ds,
+            "stance": float(np.mean(stance)), "rms": rms, "range": (mean.min(1), mean.max(1)),
+            "peak1": float(np.mean(peaks1)), "peak2": float(np.mean(peaks2)),
+            "valley": float(np.mean(valley)), "rcof_mid": float(np.max(rcof)),
+            "stride": float(np.mean([b - a for a, b in strides])), "fell": tr.summary.fell,
+            "slips": len(tr.summary.slips)}
+
+
+def slip_trial(args: tuple[float, float, float, str]) -> dict[str, Any]:
+    mu_d, length, delay, side = args
+    mu_s = {0.05: 0.08, 0.1: 0.55}[mu_d]
+    cfg = TrialConfig(duration=8.0, rate=1000.0, noisy=False, reaction_delay=delay,
+                      slip=SlipConfig(side=side, step=3, mu_static=mu_s, mu_dynamic=mu_d,
+                                      length=length))
+    tr = Trial(cfg)
+    hs_t = -1.0
+    first: dict[str, Any] = {}
+    acc_ok = False
+    vel: list[tuple[float, float]] = []
+    for fr in tr.run():
+        for e in fr.events:
+            if e.side == side and e.kind == HEEL_STRIKE and tr.summary.patch is not None \
+                    and hs_t < 0.0:
+                hs_t = e.t
+        if hs_t >= 0.0 and fr.t - hs_t <= 0.15:
+            vel.append((fr.t - hs_t, fr.feet[side].xdot_s))
+    s = tr.summary
+    if s.slips:
+        first = min(s.slips, key=lambda x: float(x["onset"]))
+    v = np.array(vel) if vel else np.zeros((0, 2))
+    if len(v):
+        w = (v[:, 0] >= 0.02) & (v[:, 0] <= 0.1)
+        acc_ok = bool(np.all(np.diff(v[w, 1]) > -0.05)) and float(v[w, 1][-1]) > float(
+            v[w, 1][0])
+    return {"mu": mu_d, "length": length, "delay": delay, "side": side,
+            "outcome": s.outcome, "x_s": float(first.get("distance", math.nan)),
+            "peak": float(first.get("peak_speed", math.nan)),
+            "onset_after_hs": float(first.get("onset", math.nan)) - hs_t,
+            "accelerating_20_100ms": acc_ok}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--workers", type=int, default=2)
+    a = ap.parse_args()
+    speeds = [1.0, 1.2, 1.5]
+    jobs = [(0.05, 0.3, 0.2, "left"), (0.05, 0.6, 0.2, "left"), (0.1, 0.3, 0.2, "right"),
+            (0.1, 0.4, 0.15, "left"), (0.1, 0.4, 0.3, "left"), (0.05, 0.8, 0.2, "right")]
+    with ProcessPoolExecutor(a.workers) as ex:
+        walks = list(ex.map(normal_walk, speeds, [a.duration] * len(speeds)))
+        slips = list(ex.map(slip_trial, jobs))
+    print("normal walking (left leg, steady strides after 3 s):")
+    for r in walks:
+        print(f"  v_cmd {r['speed']:.1f} m/s: mean speed {r['mean_speed']:.2f} m/s, stride "
+              f"{r['stride']:.3f} s, stance {100 * r['stance']:.1f} %, double stance "
+              f"{100 * r['ds']:.1f} %, fell={r['fell']}, slips={r['slips']}")
+        print(f"    joint-angle RMS vs Fukuchi (hip, knee, ankle): "
+              f"{r['rms'][0]:.1f}, {r['rms'][1]:.1f}, {r['rms'][2]:.1f} deg; ranges "
+              + ", ".join(f"{lo:.0f}..{hi:.0f}" for lo, hi in zip(*r["range"], strict=True)))
+        print(f"    vertical GRF peaks {r['peak1']:.2f} / {r['peak2']:.2f} BW, valley "
+              f"{r['valley']:.2f} BW; max RCOF 20-80 % stance {r['rcof_mid']:.3f}")
+    print("slips (patch under the 3rd heel strike of the side, 1.2 m/s):")
+    for s in slips:
+        print(f"  mu_d {s['mu']:.2f} patch {s['length']:.1f} m delay {s['delay']:.2f} s "
+              f"{s['side']:5s}: x_s {s['x_s']:.3f} m, peak xdot_s {s['peak']:.2f} m/s, onset "
+              f"{1000 * s['onset_after_hs']:.0f} ms after HS, heel accelerating 20-100 ms: "
+              f"{s['accelerating_20_100ms']}, outcome {s['outcome']}")
+
+
+if __name__ == "__main__":
+    main()
