@@ -45,9 +45,9 @@ def main() -> None:
     slip: list[float] = []
     for _ in range(2):
         for s, _k in frames:
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             e = est.process(s)
-            frame_ms.append((time.perf_counter() - t0) * 1e3)
+            frame_ms.append((time.process_time() - t0) * 1e3)
             solve_ms.append(est.health.last_solve_ms)
             beams.append(est.health.loaded_beams)
             slip.append(e.slip_ratio)
@@ -72,24 +72,24 @@ def main() -> None:
     fz *= 700.0 / fz.sum()
     times = []
     for ratio in np.linspace(0.1, 0.99, 12):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         solver.solve(fz, np.array([ratio * 0.5 * 700.0, 0.0]), 0.5)
-        times.append((time.perf_counter() - t0) * 1e3)
+        times.append((time.process_time() - t0) * 1e3)
     print(f"  300-beam solve, RCOF/mu 0.1-0.99: median {np.median(times):.2f} ms, "
           f"max {np.max(times):.2f} ms")
 
-    for label, setup in (("production step (h_max 1 ms, fast 0.1)",
-                          FingertipSetup(fast_step_factor=0.1)),
-                         ("converged step (h_max 1 ms, fast 0.025)",
-                          FingertipSetup(fast_step_factor=0.025))):
+    for label, setup in (("reference steps (h_max 5e-5 s, fast factor 0.3)", FingertipSetup()),
+                         ("coarse steps (h_max 1e-3 s, fast factor 0.1; distorts the cycles)",
+                          FingertipSetup(h_max=1e-3, fast_step_factor=0.1))):
         net, _, _ = setup.build()
         sd = np.array([setup.sliding_velocity, 0.0])
-        net.advance(1.0, sd)  # warm up into stick-slip
-        t0 = time.perf_counter()
-        steps = net.advance(3.0, sd)
-        cpu = time.perf_counter() - t0
-        print(f"LuGre fingertip ({net.n} beams), {label}: {3.0 / cpu:.1f}x real time, "
-              f"{steps / 3.0:.0f} steps/s, {cpu / steps * 1e6:.0f} us/step (target >= 10x)")
+        net.advance(1.0, sd)  # into the stick-slip regime
+        t0 = time.process_time()
+        steps = net.advance(2.0, sd)
+        cpu = time.process_time() - t0
+        print(f"LuGre fingertip ({net.n} beams), {label}: {2.0 / cpu:.1f}x real time "
+              f"(CPU time), {steps / 2.0:.0f} steps/s, {cpu / steps * 1e6:.0f} us/step "
+              f"(target >= 10x)")
 
 
 if __name__ == "__main__":

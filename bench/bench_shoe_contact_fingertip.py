@@ -38,6 +38,8 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=20.0, help="[s] simulated sliding time")
     ap.add_argument("--v-s", type=float, default=None, help="Stribeck velocity [m/s]")
     ap.add_argument("--fast-step-factor", type=float, default=None)
+    ap.add_argument("--h-max", type=float, default=None, help="[s] step while sticking")
+    ap.add_argument("--youngs-modulus", type=float, default=None, help="[Pa] E of the rubber")
     ap.add_argument("--out", type=Path, default=Path("/tmp/shoe_contact_bench"))
     args = ap.parse_args()
     setup = FingertipSetup()
@@ -45,11 +47,16 @@ def main() -> None:
         setup.v_s = args.v_s
     if args.fast_step_factor is not None:
         setup.fast_step_factor = args.fast_step_factor
+    if args.h_max is not None:
+        setup.h_max = args.h_max
+    if args.youngs_modulus is not None:
+        setup.youngs_modulus = args.youngs_modulus
     run = run_fingertip(setup, args.duration, sample=0.01, profile_every=0.02)
     print(f"fingertip: {run.x.size} beams (a = {setup.beam_side * 1e3:.0f} mm, r = "
           f"{setup.contact_radius * 1e3:.0f} mm), F_z = {setup.normal_force:.0f} N, "
           f"s_dot = {setup.sliding_velocity * 1e3:.2f} mm/s, v_s = {setup.v_s} m/s, "
-          f"sigma2 = {setup.sigma2_total} N s/m, E = {setup.youngs_modulus:.0e} Pa")
+          f"sigma2 = {setup.sigma2_total} N s/m, E = {setup.youngs_modulus:.0e} Pa, "
+          f"h_max = {setup.h_max:g} s, fast step factor {setup.fast_step_factor:g}")
     print(f"  simulated {args.duration:.1f} s in {run.cpu_seconds:.2f} s CPU "
           f"({args.duration / run.cpu_seconds:.1f}x real time, {run.steps} steps)")
     cyc = stick_slip_cycles(run.t, run.friction, min_drop=0.5)

@@ -19,7 +19,8 @@ from shoe_contact.core.lugre import (
 
 def _single(v_s: float = 0.002, sigma2: float = 0.04) -> LugreNetwork:
     p = LugreParams.from_totals(1, 7e-3, 7.38e4, 1e6, sigma2, 0.76, 0.57, v_s, 2.0, 0.0)
-    return LugreNetwork(sp.csr_matrix((2, 2)), p, np.array([80.0]), h_max=1e-3)
+    return LugreNetwork(sp.csr_matrix((2, 2)), p, np.array([80.0]), h_max=1e-3,
+                        fast_step_factor=1.0)
 
 
 def test_stribeck_limits() -> None:
@@ -33,7 +34,7 @@ def test_steady_sliding_friction_matches_3_9() -> None:
     # fast sliding (v >> v_s): the beam slides steadily, friction -> g(v) F_z + σ2 v (3.9)
     net = _single(v_s=0.002, sigma2=5.0)
     v = 0.05
-    net.advance(0.5, np.array([v, 0.0]))
+    net.advance(0.2, np.array([v, 0.0]))
     expected = 80.0 * float(stribeck(np.array([v]), net.p)[0]) + net.p.sigma2 * v
     assert net.total_friction[0] == pytest.approx(expected, rel=2e-3)
     before = net.u[0, 0]
@@ -42,7 +43,7 @@ def test_steady_sliding_friction_matches_3_9() -> None:
 
 
 def test_at_rest_nothing_moves() -> None:
-    net, _, _ = FingertipSetup().build()
+    net, _, _ = FingertipSetup(h_max=1e-3).build()
     net.advance(0.2, np.zeros(2))
     assert np.all(net.u == 0.0) and np.all(net.friction == 0.0)
 
@@ -66,9 +67,10 @@ def test_step_choice_follows_stiffness_and_mass() -> None:
     lam = np.linalg.eigvalsh(net.K.toarray()).max()
     omega = np.sqrt((p.k_b + p.sigma0 + lam) / p.mass)
     assert net.omega_max == pytest.approx(omega, rel=1e-6)
-    assert net.h_fast == pytest.approx(2 * 0.1 / omega, rel=1e-6)
+    assert net.h_fast == pytest.approx(2 * FingertipSetup().fast_step_factor / omega, rel=1e-6)
     assert net.choose_step() == net.h_max
     net.v[:] = 1.0
+    net.update_speed()
     assert net.choose_step() == net.h_fast
 
 

@@ -12,8 +12,9 @@ Values left open by the garbled Table 3.2, and what is chosen here:
   σ0 = 1e6 N/m, σ1 = 2 sqrt(σ0 m) (critical damping), σ2 = 0.04 N s/m, v_s = 0.002 m/s. The
   swapped reading (v_s = 0.04 m/s, twenty times the sliding speed) gives no stick-slip at all
   in the model (steady sliding at μ_S F_z), so it cannot be what produced Fig. 3.5;
-* E (Table 3.1 "2e5" under E[MPa]): 2e5 MPa would be steel; urethane Shore 60A is of order
-  1 MPa, so E = 2e5 Pa (k_e = E h = 4.4e3 N/m) is used;
+* E (Table 3.1 "2e5" under E[MPa]): 2e5 MPa would be steel; VytaFlex 60 (Shore 60A) has a
+  Young's modulus of about 2 MPa, so E = 2e6 Pa (k_e = E h = 4.4e4 N/m) is used. (Read as
+  2e5 Pa the network is so soft that, integrated accurately, it only shows ~1.5 N ripples.)
 * m: the beam mass concentrated at its tip, ρ a^2 h with ρ = 1.04 g/cm^3 (9.2e-5 kg).
 """
 
@@ -39,7 +40,7 @@ class FingertipSetup:
     contact_radius: float = 0.010  # r
     beam_side: float = 0.002  # a
     beam_height: float = 0.022  # h
-    youngs_modulus: float = 2.0e5  # [Pa]
+    youngs_modulus: float = 2.0e6  # [Pa]
     density: float = 1040.0  # [kg/m^3]
     mu_s: float = 0.76
     mu_c: float = 0.57
@@ -50,8 +51,11 @@ class FingertipSetup:
     sigma2_total: float = 0.04
     v_s: float = 0.002
     alpha: float = 2.0
-    h_max: float = 1e-3
-    fast_step_factor: float = 0.1
+    #: steps of the reference runs: the stick-slip amplitude changes by < 5 % when both are
+    #: halved; coarser sticking steps (1e-3 s) damp the creep and distort the cycles
+    h_max: float = 5e-5
+    fast_step_factor: float = 0.3
+    fast_velocity: float = 4e-4  # [m/s] 0.2 v_s
 
     def grid(self) -> BeamGrid:
         """Beams of the circular patch."""
@@ -83,7 +87,8 @@ class FingertipSetup:
             self.mu_s, self.mu_c, self.v_s, self.alpha, k_e)
         x, y = gx[act], gy[act]
         net = LugreNetwork(stiff, params, self.normal_load(x, y), h_max=self.h_max,
-                           fast_step_factor=self.fast_step_factor)
+                           fast_step_factor=self.fast_step_factor,
+                           fast_velocity=self.fast_velocity)
         return net, x, y
 
 
@@ -136,7 +141,7 @@ def run_fingertip(
     reach = setup.mu_s * net.f_z / net.p.sigma0
     steps = 0
     every = max(1, round(profile_every / sample))
-    t0 = _time.perf_counter()
+    t0 = _time.process_time()
     for k in range(n):
         t_start = net.time
         steps += net.advance(sample, sd)
@@ -150,7 +155,7 @@ def run_fingertip(
             profs.append(net.friction[centre, 0][order].copy())
             maps.append(slip.astype(float))
             slid.append((np.hypot(net.u[:, 0], net.u[:, 1]) > reach).astype(float))
-    cpu = _time.perf_counter() - t0
+    cpu = _time.process_time() - t0
     return FingertipRun(t, fr, disp, sf, x, y, net.f_z.copy(), np.array(prof_t),
                         np.array(profs), x[centre][order], np.array(maps), np.array(slid),
                         steps, cpu)

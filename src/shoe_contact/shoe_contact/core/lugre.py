@@ -167,8 +167,13 @@ class LugreNetwork:
         self.impulse = np.zeros((self.n, 2))
         self._dense = 2 * self.n <= _DENSE_LIMIT
         self._k_op: sp.csr_matrix | FloatArray = self.K
+        self._kb_op: sp.csr_matrix | FloatArray = (
+            self.K + params.k_b * sp.identity(2 * self.n, format="csr")).tocsr()
+        self._speed = np.zeros(self.n)
+        self._g = np.full(self.n, params.mu_s)
         if self._dense:
             self._k_op = self.K.toarray()
+            self._kb_op = self._k_op + params.k_b * np.eye(2 * self.n)
             lam, q = np.linalg.eigh(self._k_op)
             self._lam = np.clip(lam, 0.0, None)
             self._q = q
@@ -181,7 +186,10 @@ class LugreNetwork:
         self.h_max = h_max
         self.h_fast = min(h_max, 2.0 * fast_step_factor / self.omega_max)
         self.fast_velocity = fast_velocity
+        #: θ of the linear step while sliding fast / sticking (1 = backward Euler,
+        #: 0.5 = trapezoidal with Strang splitting)
         self.theta_fast = 1.0
+        self.theta_stick = 1.0
 
     def set_normal_load(self, f_z: FloatArray) -> None:
         """Update the per-beam normal load (floored at a tiny positive value)."""
@@ -191,6 +199,7 @@ class LugreNetwork:
         self.f_z = np.maximum(f, 1e-9 * max(float(np.max(f)), 1e-9))
         self._weight = self.f_z / float(np.max(self.f_z))
         self._s0_over_fz = self.p.sigma0 / self.f_z
+        self._fz_over_s0 = self.f_z / self.p.sigma0
         self._s1_over_m = self.p.sigma1 / self.p.mass
 
     def _solve(self, rhs: FloatArray, h: float) -> FloatArray:
@@ -211,19 +220,22 @@ class LugreNetwork:
         sol: FloatArray = lu.solve(rhs)
         return sol
 
+    def update_speed(self) -> None:
+        """Cache |v_i| and g(|v_i|) of the current velocities."""
+        v = self.v
+        self._speed = np.hypot(v[:, 0], v[:, 1])
+        p = self.p
+        if p.alpha == 2.0:
+            r = self._speed * (1.0 / p.v_s)
+            self._g = p.mu_c + (p.mu_s - p.mu_c) * np.exp(-(r * r))
+        else:
+            self._g = stribeck(self._speed, p)
+
     def _relax(self, h: float) -> None:
         """Exact bristle relaxation ż = -c z over h, c frozen; the σ1 c z kick on v."""
-        p = self.p
-        v = self.v
-        speed = np.hypot(v[:, 0], v[:, 1])
-        if p.alpha == 2.0:
-            r = speed / p.v_s
-            g = p.mu_c + (p.mu_s - p.mu_c) * np.exp(-(r * r))
-        else:
-            g = stribeck(speed, p)
-        decay = np.exp(-(self._s0_over_fz * h) * speed / g)[:, None]
+        decay = np.exp(-(self._s0_over_fz * h) * self._speed / self._g)[:, None]
         z_new = self.z * decay
-        self.v = v + self._s1_over_m * (self.z - z_new)
+        self.v = self.v + self._s1_over_m * (self.z - z_new)
         self.z = z_new
 
     def step(self, h: float, s_dot: FloatArray, theta: float = 1.0) -> None:
@@ -236,12 +248,11 @@ class LugreNetwork:
         self._relax(0.5 * h if theta < 1.0 else h)
         u, v, z = self.u, self.v, self.z
         s_new = self.s + h * sd
-        ku = self._k_apply(u)
-        f0_new = -p.k_b * (u - s_new) - ku - p.sigma0 * z
-        rhs = p.mass * v + (h * theta) * f0_new
+        kbu = self._k_apply(u, self._kb_op)  # k_b u + K u
+        rhs = p.mass * v + (h * theta) * (p.k_b * s_new - kbu - p.sigma0 * z)
         if theta < 1.0:
-            f0_old = -p.k_b * (u - self.s) - ku - p.sigma0 * z - (p.sigma1 + p.sigma2) * v
-            dv = (p.k_b + p.sigma0) * v + self._k_apply(v)
+            f0_old = p.k_b * self.s - kbu - p.sigma0 * z - (p.sigma1 + p.sigma2) * v
+            dv = p.sigma0 * v + self._k_apply(v, self._kb_op)
             rhs = rhs - (h * h * theta * (1.0 - theta)) * dv + (h * (1.0 - theta)) * f0_old
         v_new = self._solve(rhs.ravel(), h * theta).reshape(-1, 2)
         v_mid = v_new if theta == 1.0 else theta * v_new + (1.0 - theta) * v
@@ -249,8 +260,10 @@ class LugreNetwork:
         self.z = z + h * v_mid
         self.v = v_new
         self.s = s_new
+        self.update_speed()
         if theta < 1.0:
             self._relax(0.5 * h)
+            self.update_speed()
         self._bound_bristles()
         self.friction_prev = self.friction
         self.friction = self._friction()
@@ -263,31 +276,28 @@ class LugreNetwork:
         The splitting freezes c over a step; where c h >> 1 (lightly loaded beams sliding)
         that would let z overshoot its steady value and the friction exceed g f_z.
         """
-        speed = np.hypot(self.v[:, 0], self.v[:, 1])
-        z_max = stribeck(speed, self.p) * self.f_z / self.p.sigma0
+        z_max = self._g * self._fz_over_s0
         mag = np.hypot(self.z[:, 0], self.z[:, 1])
         over = mag > z_max
         if over.any():
-            self.z = np.where(over[:, None], self.z * (z_max / np.maximum(mag, 1e-300))[:, None],
-                              self.z)
+            self.z = self.z * np.where(over, z_max / np.maximum(mag, 1e-300), 1.0)[:, None]
 
     def _friction(self) -> FloatArray:
         """f_f of (3.7b) at the current state, ż from (3.7a)."""
         p = self.p
-        speed = np.hypot(self.v[:, 0], self.v[:, 1])
-        c = self._s0_over_fz * speed / stribeck(speed, p)
+        c = self._s0_over_fz * self._speed / self._g
         z_dot = self.v - c[:, None] * self.z
         out: FloatArray = p.sigma0 * self.z + p.sigma1 * z_dot + p.sigma2 * self.v
         return out
 
-    def _k_apply(self, w: FloatArray) -> FloatArray:
-        out: FloatArray = (self._k_op @ w.ravel()).reshape(-1, 2)
+    def _k_apply(self, w: FloatArray, op: sp.csr_matrix | FloatArray | None = None) -> FloatArray:
+        m = self._k_op if op is None else op
+        out: FloatArray = (m @ w.ravel()).reshape(-1, 2)
         return out
 
     def choose_step(self) -> float:
         """h_fast while loaded beams slide on the floor, else h_max."""
-        speed = np.linalg.norm(self.v, axis=1)
-        fast = float(np.max(speed * self._weight)) > self.fast_velocity
+        fast = float(np.max(self._speed * self._weight)) > self.fast_velocity
         return self.h_fast if fast else self.h_max
 
     def advance(self, duration: float, s_dot: FloatArray) -> int:
@@ -296,7 +306,7 @@ class LugreNetwork:
         steps = 0
         while self.time < end - 1e-12:
             h = self.choose_step()
-            theta = self.theta_fast if h < self.h_max else 1.0
+            theta = self.theta_fast if h < self.h_max else self.theta_stick
             self.step(min(h, end - self.time), s_dot, theta)
             steps += 1
         return steps
