@@ -20,6 +20,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
 
 from rokad_driver.driver_node import PIPELINE_QOS, RokadDriverNode
 from rokad_driver.mock_pair import make_pair
@@ -66,6 +67,9 @@ class MockBench:
         self.states: list[RokadState] = []
         self.client.create_subscription(RokadState, "/rokad/state", self.states.append,
                                         PIPELINE_QOS)
+        self.joint_states: list[JointState] = []
+        self.client.create_subscription(JointState, "/rokad/joint_states",
+                                        self.joint_states.append, PIPELINE_QOS)
         self.diagnostics: list[DiagnosticArray] = []
         self.client.create_subscription(DiagnosticArray, "/diagnostics",
                                         self.diagnostics.append, 10)

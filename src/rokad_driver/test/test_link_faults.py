@@ -55,6 +55,7 @@ SCENARIOS: list[tuple[str, Callable[[SimulatedLink], None], float, float, Fault]
      Fault.STALE_COMMAND),
     ("drop_status", inject("drop_status"), 2 * HOST_STATUS_TIMEOUT, 2 * HOST_STATUS_TIMEOUT,
      Fault.STALE_STATUS),
+    ("drop_heartbeat", inject("drop_heartbeat"), 2 * 0.3, 2 * 0.3, Fault.STALE_STATUS),
     ("corrupt_crc", inject("corrupt_crc"), 2 * PERIOD, 3 * PERIOD, Fault.CRC),
     ("freeze_counter", inject("freeze_counter"), 2 * PERIOD, 3 * PERIOD, Fault.COUNTER),
     ("error_frame", inject("error_frame"), 2 * PERIOD, 3 * PERIOD, Fault.CAN_ERROR),

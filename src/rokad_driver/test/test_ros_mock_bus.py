@@ -51,6 +51,11 @@ def test_arm_assist_gives_commanded_torque(bench: MockBench) -> None:
     assert msg.commanded_torque == pytest.approx(TORQUE, abs=0.01)
     assert msg.clutch_engaged and msg.spring_torque == pytest.approx(spring, abs=3.0)
     assert msg.side == "right" and 0.0 <= msg.knee_angle <= math.radians(120.0)
+    assert bench.wait_for(lambda: bool(bench.joint_states), 1.0) is not None
+    js = bench.joint_states[-1]
+    assert js.name == ["right_knee"] and len(js.position) == len(js.effort) == 1
+    assert js.effort[0] == pytest.approx(TORQUE, rel=0.2)
+    assert js.position[0] == pytest.approx(bench.sim.device.theta, abs=0.05)
     mean, p99, worst = drv.loop_jitter()
     print(f"command loop: mean period {1e3 * mean:.3f} ms, jitter p99 {1e3 * p99:.3f} ms, "
           f"max {1e3 * worst:.3f} ms")
