@@ -19,6 +19,7 @@ from slip_bringup.core.evaluation import (
     RecordedRun,
     Verdict,
     events_of,
+    foreign_time_base,
 )
 
 
@@ -178,7 +179,8 @@ def plot_knee(run: RecordedRun, v: Verdict, out: Path) -> Path | None:
                    label="feed-forward (AssistCommand)")
         ax[1].plot(a["t"], np.where(eng, np.degrees(a["knee_angle_target"]), np.nan), "g:",
                    lw=0.9, label="target (engaged)")
-    for s in v.slips:
+    foreign = foreign_time_base(run)
+    for s in [] if ("rokad_state" in foreign or "assist" in foreign) else v.slips:
         for a_ in ax:
             a_.axvline(s.onset, color="tab:orange", ls="--", lw=0.8)
             if math.isfinite(s.detection):

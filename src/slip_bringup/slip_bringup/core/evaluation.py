@@ -74,6 +74,7 @@ class DiagnosticEntry:
     level: int
     name: str
     message: str
+    count: int = 0  # ERROR reports of this status name (set by safety_summary)
 
 
 @dataclass
@@ -334,14 +335,39 @@ def safety_summary(run: RecordedRun) -> SafetySummary:
         if len(bad):
             s.bad_states.append((float(st["t"][bad[0]]),
                                  ROKAD_STATE_NAMES.get(int(st["state"][bad[0]]), "?")))
-    s.events = [e for e in run.rokad_events if e[1]]
-    # one entry per (name, message): a node repeating the same error at 1 Hz counts once
-    seen: set[tuple[str, str]] = set()
+    # the driver's initial safe state ("boot: ...") is not an event of the run
+    s.events = [e for e in run.rokad_events if e[1] and not e[1].startswith("boot")]
+    # one entry per status name (its first ERROR), with the number of ERROR reports: a node
+    # repeating an error at 1 Hz counts once
+    first: dict[str, DiagnosticEntry] = {}
     for d in run.diagnostics:
-        if d.level >= DIAG_ERROR and (d.name, d.message) not in seen:
-            seen.add((d.name, d.message))
-            s.diagnostic_errors.append(d)
+        if d.level >= DIAG_ERROR:
+            if d.name not in first:
+                first[d.name] = DiagnosticEntry(d.t, d.level, d.name, d.message)
+                s.diagnostic_errors.append(first[d.name])
+            first[d.name].count += 1
     return s
+
+
+def foreign_time_base(run: RecordedRun, tolerance: float = 600.0) -> dict[str, float]:
+    """Sections whose stamps are not in the time base of the slip topics (offset [s]).
+
+    The reference is the median stamp of the ground-truth and SlipState tables; a table
+    whose median is more than ``tolerance`` away (e.g. wall-clock stamps of a node that runs
+    without ``use_sim_time`` during a sim-time replay) cannot be aligned with the slips.
+    """
+    ref = [run.tables[k]["t"] for k in run.tables
+           if k.startswith(("gt_slip", "gt_event", "slip_state")) and run.has(k)]
+    if not ref:
+        return {}
+    t_ref = float(np.median(np.concatenate(ref)))
+    out: dict[str, float] = {}
+    for key in ("recovery", "assist", "rokad_state", "joint_states"):
+        if run.has(key):
+            off = float(np.median(run.tables[key]["t"])) - t_ref
+            if abs(off) > tolerance:
+                out[key] = off
+    return out
 
 
 # ----------------------------------------------------------------------------------- verdict
@@ -375,15 +401,20 @@ def evaluate_run(run: RecordedRun) -> Verdict:
         slips += sl
     slips.sort(key=lambda v: v.onset)
     knee = knee_summary(run)
+    foreign = foreign_time_base(run)
+    for key, off in foreign.items():
+        skipped.append(f"time base: {topic_names()[key]} stamps are {off:+.0f} s away from the "
+                       "sim time of the slip topics (a node without use_sim_time?): not "
+                       "aligned with the slips")
     if knee is None:
         skipped.append("knee assist: no /rokad/assist_command, /rokad/state or joint_states")
     else:
-        st = run.tables.get("rokad_state")
-        meas_t = st["t"] if st else run.tables.get("joint_states", {}).get("t")
-        meas_v = st["spring_torque"] if st else run.tables.get("joint_states", {}).get("effort")
+        st = run.tables.get("rokad_state") if "rokad_state" not in foreign else None
+        js = run.tables.get("joint_states") if "joint_states" not in foreign else None
+        meas = (st["t"], st["spring_torque"]) if st else (js["t"], js["effort"]) if js else None
         for s in slips:
-            if meas_t is not None and meas_v is not None:
-                s.first_knee_torque = first_above(meas_t, meas_v, TORQUE_ON, after=s.onset)
+            if meas is not None:
+                s.first_knee_torque = first_above(meas[0], meas[1], TORQUE_ON, after=s.onset)
     phases = phase_timeline(run.tables.get("recovery"))
     if not run.has("recovery"):
         skipped.append("recovery phases: no /balance/recovery_target")
@@ -447,7 +478,8 @@ def verdict_lines(v: Verdict) -> list[str]:
         for t, e in sf.events[:5]:
             out.append(f"safety event at {_s(t)}: {e}")
         for d in sf.diagnostic_errors[:8]:
-            out.append(f"diagnostic ERROR at {_s(d.t)}: {d.name}: {d.message}")
+            out.append(f"diagnostic ERROR at {_s(d.t)}: {d.name}: {d.message}"
+                       + (f" ({d.count} ERROR reports)" if d.count > 1 else ""))
     if v.missing:
         out.append(f"missing topics ({len(v.missing)}): " + ", ".join(v.missing))
     for sk in v.skipped:
@@ -492,7 +524,8 @@ def verdict_metrics(v: Verdict) -> dict[str, Any]:
             "fault_names": fault_names(sf.fault_flags), "fault_first": _num(sf.fault_first),
             "bad_states": [[t, n] for t, n in sf.bad_states],
             "events": [[t, e] for t, e in sf.events],
-            "diagnostic_errors": [{"t": d.t, "name": d.name, "message": d.message}
+            "diagnostic_errors": [{"t": d.t, "name": d.name, "message": d.message,
+                                   "count": d.count}
                                   for d in sf.diagnostic_errors],
         },
         "missing_topics": v.missing,
