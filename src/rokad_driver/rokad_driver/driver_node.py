@@ -135,6 +135,7 @@ class RokadDriverNode(LifecycleNode):
         # that never waits behind executor callbacks); it starts on activate.
         self._loop_stop = threading.Event()
         self._loop_thread: threading.Thread | None = None
+        self._logged_state = RokadStateId.DISARMED
         self._state_timer = self.create_timer(
             1.0 / float(self.get_parameter("state_rate").value), self._on_state_timer,
             callback_group=self._io_group, clock=steady, autostart=False)
@@ -210,6 +211,7 @@ class RokadDriverNode(LifecycleNode):
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Start the command loop, DISARMED."""
         self._active = True
+        self._logged_state = RokadStateId.DISARMED
         self._loop_stop.clear()
         self._loop_thread = threading.Thread(
             target=self._run_command_loop, args=(float(self.get_parameter("command_rate").value),),
@@ -321,6 +323,14 @@ class RokadDriverNode(LifecycleNode):
             self._check_notifier(now)
         ros_now = self.get_clock().now().nanoseconds * 1e-9
         self._send(host.tick(now, ros_now))
+        state = host.safety.state
+        if state != self._logged_state:
+            self._logged_state = state
+            text = f"{state.name}: {host.safety.last_event}"
+            if state in (RokadStateId.FAULT, RokadStateId.ESTOP):
+                self.get_logger().error(text)
+            else:
+                self.get_logger().info(text)
 
     def _on_assist(self, msg: AssistCommand) -> None:
         host = self.host
