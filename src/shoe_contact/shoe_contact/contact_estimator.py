@@ -94,6 +94,8 @@ _FLOAT_PARAMS: dict[str, tuple[str, str, float, float]] = {
 _INT_PARAMS: dict[str, tuple[str, str, int, int]] = {
     "dead_cell_frames": ("dead_cell_frames", "loaded frames a zero cell may last", 1, 100000),
     "ramp_steps": ("quasi_static.ramp_steps", "load increments of Algorithm 1", 1, 1000),
+    "lugre_max_steps": ("lugre_max_steps", "LuGre steps per frame at most (real-time budget)",
+                        1, 100000),
 }
 _STR_PARAMS: dict[str, tuple[str, str]] = {
     "model": ("model", "quasi_static (Algorithm 1) or lugre (Algorithm 2)"),

@@ -68,6 +68,7 @@ class EstimatorConfig:
     lugre_alpha: float = 2.0
     lugre_density: float = 1040.0  # [kg/m^3]
     lugre_h_max: float = 2e-3  # [s]
+    lugre_max_steps: int = 10  # per frame: the real-time budget of the LuGre mode
 
     def validate(self) -> str | None:
         """Return an error message, or None when valid."""
@@ -88,6 +89,8 @@ class EstimatorConfig:
         for name, val, lo, hi in checks:
             if not (np.isfinite(val) and lo <= val <= hi):
                 return f"{name} must be in [{lo}, {hi}], got {val}"
+        if not 1 <= self.lugre_max_steps <= 100000:
+            return f"lugre_max_steps must be in [1, 100000], got {self.lugre_max_steps}"
         if not 1 <= self.dead_cell_frames <= 100000:
             return f"dead_cell_frames must be in [1, 100000], got {self.dead_cell_frames}"
         for sub in (self.normal_load.validate(), self.quasi_static.validate()):
@@ -357,7 +360,7 @@ class ContactEstimator:
             bend = -net.p.k_b * (net.u - net.s[None, :]).sum(axis=0)
             err = np.asarray(tangential, dtype=float) - (-bend)
             s_dot = -err / (net.p.k_b * net.n) / dt
-            net.advance(dt, s_dot)
+            net.advance(dt, s_dot, max_steps=cfg.lugre_max_steps)
         slipping = net.slipping() & loaded
         fz_load = f_z[loaded]
         whole = bool(slipping[loaded].all()) and fz_load.size > 0

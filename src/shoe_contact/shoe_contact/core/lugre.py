@@ -300,12 +300,17 @@ class LugreNetwork:
         fast = float(np.max(self._speed * self._weight)) > self.fast_velocity
         return self.h_fast if fast else self.h_max
 
-    def advance(self, duration: float, s_dot: FloatArray) -> int:
-        """Integrate for ``duration`` seconds with adaptive steps; returns the step count."""
+    def advance(self, duration: float, s_dot: FloatArray, max_steps: int | None = None) -> int:
+        """Integrate for ``duration`` seconds with adaptive steps; returns the step count.
+
+        ``max_steps`` bounds the work (a real-time budget): steps are then never shorter than
+        duration / max_steps (still stable, less accurate while sliding).
+        """
         end = self.time + duration
         steps = 0
+        floor = duration / max_steps if max_steps else 0.0
         while self.time < end - 1e-12:
-            h = self.choose_step()
+            h = max(self.choose_step(), floor)
             theta = self.theta_fast if h < self.h_max else self.theta_stick
             self.step(min(h, end - self.time), s_dot, theta)
             steps += 1
