@@ -160,7 +160,10 @@ class HostSafety:
 
     # -------------------------------------------------------------- events
     def fault(self, now: float, bits: Fault, reason: str) -> None:
-        """Latch ``bits`` and go to FAULT (ESTOP if the ESTOP bit is set)."""
+        """Latch ``bits`` and go to FAULT (ESTOP if the ESTOP bit is set).
+
+        Conservative: a call always ends in FAULT/ESTOP, even with no latching bit.
+        """
         self.latched |= bits & LATCHING
         target = RokadStateId.ESTOP if (self.latched & Fault.ESTOP) else RokadStateId.FAULT
         if self.state != target:
