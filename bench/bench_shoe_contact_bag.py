@@ -39,6 +39,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bag", type=Path, default=None)
     ap.add_argument("--side", default="left")
+    ap.add_argument("--window", type=float, nargs=2, default=(0.2, 0.8),
+                    help="stance fractions of the evaluated window (mid-stance)")
     args = ap.parse_args()
     bag = args.bag
     if bag is None:
@@ -97,10 +99,11 @@ def main() -> None:
     edges = np.flatnonzero(np.diff(np.concatenate([[0], contact.astype(int), [0]])))
     for s0, s1 in zip(edges[::2], edges[1::2], strict=True):
         n = s1 - s0
-        mid[s0 + int(0.2 * n):s0 + int(0.8 * n)] = True
+        mid[s0 + int(args.window[0] * n):s0 + int(args.window[1] * n)] = True
     both = mid & (a[:, 5] > 0.5)
     print(f"{bag.name} ({side}): {len(a)} frames, {int(contact.sum())} in contact, "
-          f"{int(mid.sum())} mid-stance, {int(both.sum())} with a patch")
+          f"{int(mid.sum())} in {args.window[0]:.0%}-{args.window[1]:.0%} of stance, "
+          f"{int(both.sum())} with a patch")
     if not both.any():
         return
     cop_err = np.hypot(a[both, 7] - a[both, 3], a[both, 8] - a[both, 4])

@@ -78,6 +78,11 @@ def main() -> None:
           f"normal load {p[slipping].mean() / p[loaded].mean():.2f} x the patch mean, at "
           f"x = {xs[slipping].min() * 1e3:.0f}-{xs[slipping].max() * 1e3:.0f} mm (patch x = "
           f"{xs[loaded].min() * 1e3:.0f}-{xs[loaded].max() * 1e3:.0f} mm, heel at x = 0)")
+    x0, x1 = xs[loaded].min(), xs[loaded].max()
+    front = slipping & (xs > x0 + 2.0 * (x1 - x0) / 3.0)
+    rear = slipping & (xs < x0 + (x1 - x0) / 3.0)
+    print(f"  of those, {int(front.sum())} in the front third of the patch, {int(rear.sum())} "
+          f"in the rear third")
     lb = before.cell_state != CELL_OUTSIDE
     stick = lb & (before.cell_state != CELL_SLIP)
     pb = before.normal_pressure
