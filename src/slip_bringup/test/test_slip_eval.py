@@ -26,7 +26,7 @@ def _true_xs(t: float) -> float:
 
 
 def write_bag(path: Path, *, truth: bool = True, outputs: bool = True, fault: bool = False,
-              diag_error: bool = False) -> None:
+              diag_error: bool = False, rokad_offset: float = 0.0) -> None:
     """A right-leg slip: true HS 1.000, onset 1.010; detection 1.060; knee torque from 1.100."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
@@ -41,8 +41,8 @@ def write_bag(path: Path, *, truth: bool = True, outputs: bool = True, fault: bo
                 g = GaitEvent(side="right", event=ev, stride_time=math.nan)
                 _stamp(g.header.stamp, t)
                 put("/ground_truth/right/gait_event", g, t)
-        for i in range(900, 2600):
-            t = i * 1e-3
+        for i in range(450, 1300):  # 500 Hz, 0.9 .. 2.6 s
+            t = i * 2e-3
             if truth:
                 s = GroundTruthSlip(side="right", in_contact=True, x_s=_true_xs(t),
                                     slipping=ONSET <= t < 1.16)
@@ -67,16 +67,16 @@ def write_bag(path: Path, *, truth: bool = True, outputs: bool = True, fault: bo
                               feedforward_torque=20.0 if DET <= t < 1.46 else 0.0)
             _stamp(a.header.stamp, t)
             put("/rokad/assist_command", a, t)
-            if i % 10 == 0:
+            if i % 5 == 0:
                 st = RokadState(side="right", state=2 if 1.09 <= t < 1.46 else 1)
                 st.spring_torque = 20.0 if TORQUE_T <= t < 1.46 else 0.0
                 st.commanded_torque = 20.0 if 1.09 <= t < 1.46 else 0.0
                 if fault and t >= 1.5:
                     st.state, st.fault_flags = 3, 1 | 256
                     st.last_safety_event = "stale command"
-                _stamp(st.header.stamp, t)
+                _stamp(st.header.stamp, t + rokad_offset)
                 put("/rokad/state", st, t)
-            if diag_error and i % 1000 == 0:
+            if diag_error and i % 500 == 0:
                 arr = DiagnosticArray()
                 _stamp(arr.header.stamp, t)
                 arr.status.append(DiagnosticStatus(level=DiagnosticStatus.ERROR,
@@ -168,3 +168,14 @@ def test_unreadable_bag(tmp_path: Path) -> None:
     bad.write_bytes(b"not an mcap file at all")
     assert main(["report", "--recorded", str(bad), "--out", str(tmp_path / "o")]) == 2
     assert main(["report", "--recorded", str(tmp_path / "nope.mcap"), "--out", "x"]) == 2
+
+
+def test_wall_clock_device_stamps_are_not_aligned(tmp_path: Path) -> None:
+    """/rokad/state stamped on the wall clock during a sim-time replay: flagged, not matched."""
+    p = tmp_path / "wall.mcap"
+    write_bag(p, rokad_offset=1.7e9)
+    v = evaluate_run(load_run(p))
+    assert v.slips[0].detected
+    assert math.isnan(v.slips[0].first_knee_torque)  # torque at 1.7e9 s is not "after onset"
+    assert any("time base: /rokad/state" in s for s in v.skipped)
+    assert main(["report", "--recorded", str(p), "--out", str(tmp_path / "r")]) == 0
