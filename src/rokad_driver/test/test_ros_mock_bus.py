@@ -15,7 +15,9 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
+from rclpy.parameter import Parameter
 from rokad_driver.core.states import Fault, RokadStateId
+from rokad_driver.driver_node import RokadDriverNode
 from rokad_driver.harness import MockBench
 
 pytestmark = pytest.mark.ros
@@ -160,3 +162,31 @@ def test_driver_shutdown_leaves_the_device_safe(bench: MockBench) -> None:
     res = bench.wait_safe(horizon=1.0, since=t0)
     assert res.device is not None and res.device <= 2 * WATCHDOG
     assert bench.wait_for(lambda: bench.device()[0] in ("DISARMED", "FAULT"), 1.0) is not None
+
+
+def test_driver_process_restart_never_jerks(bench: MockBench) -> None:
+    bench.arm_and_assist(TORQUE)
+    old = bench.driver
+    channel = str(old.get_parameter("channel").value)
+    bench.executor.remove_node(old)
+    old.destroy_node()  # like a crashed/restarted driver: the device goes safe on its own
+    assert bench.wait_for(lambda: bench.device()[3] and bench.device()[1] == 0.0, 1.0) is not None
+    new = RokadDriverNode(context=bench.context, parameter_overrides=[
+        Parameter("interface", value="virtual"), Parameter("channel", value=channel),
+        Parameter("status_timeout", value=WATCHDOG), Parameter("command_timeout", value=WATCHDOG)])
+    bench.driver = new
+    bench.executor.add_node(new)
+    bench.sim.device.telemetry.history.clear()
+    bench.wait_link()
+    host = new.host
+    assert host is not None and host.safety.state == RokadStateId.DISARMED  # disarmed at boot
+    if bench.device()[0] in ("FAULT", "ESTOP"):
+        assert bench.call("clear_fault").success
+        assert bench.wait_for(lambda: bench.device()[0] == "DISARMED", 1.0) is not None
+    # the old assist stream is still being published: nothing happens before arm
+    time.sleep(0.1)
+    assert bench.device()[2] == 0.0
+    assert bench.call("arm").success
+    assert bench.wait_for(lambda: bench.device()[2] >= TORQUE - 0.01, 2.0) is not None
+    applied = [a for (_, a, _, _) in bench.sim.device.telemetry.history]
+    assert max(b - a for a, b in itertools.pairwise(applied)) <= 4500.0 * 1e-3 + 1e-6
