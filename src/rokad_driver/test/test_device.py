@@ -138,3 +138,13 @@ def test_over_torque_trip() -> None:
     d.state = RokadStateId.ASSISTING
     d.step()
     assert d.state == RokadStateId.FAULT and d.latched & Fault.LIMIT and d.current == 0.0
+
+
+def test_encoder_velocity_estimate_tracks_motor() -> None:
+    d = RokadDevice(PROTO)
+    d.w_m = 200.0  # spin the free motor (clutch released): it decays through its damping
+    for _ in range(50):
+        d.step()
+    assert d.motor_velocity_estimate == pytest.approx(d.w_m, rel=0.05)
+    resolution = 2 * math.pi / 2000
+    assert abs(d.encoder_angle() - d.q_m) <= resolution

@@ -24,6 +24,11 @@ mechanical stoppers at 0 and 120 deg (stiff spring-dampers). Motor inertia, torq
 current limit and clutch delays are assumptions of this simulator (the seed gives only the
 motor power, 150 W, and the encoder resolution): see config/rokad_sim.yaml.
 
+Sensors: knee and deflection potentiometers are quantised (12 bit over 340 deg, the deflection
+one through the 7:1 friction wheel); STATUS_MOTOR.MotorVelocity is differentiated from the
+x4-decoded 500 cpr encoder and low-passed (5 ms). Simplification: the torque loop and the knee
+velocity channel use the model's velocities (a real firmware would run an observer).
+
 Firmware (the device's own safety, independent of the host): host-command watchdog, host
 heartbeat watchdog, CRC and counter checks, arming only from a zero setpoint, its own 90 N m
 saturation, torque slew limit, range and velocity guards, an over-torque trip (1.1 x 90 N m)
@@ -205,6 +210,8 @@ class RokadDevice:
         self._error_frame_sent = False
         self._outbox: list[can.Message] = []
         self.engaged_at: float | None = None
+        self._enc_last = self.encoder_angle()
+        self.motor_velocity_estimate = 0.0
 
     # ------------------------------------------------------------ derived
     @property
@@ -442,6 +449,14 @@ class RokadDevice:
                 or (theta0 >= KNEE_MAX and a > 0.0) or (theta0 <= KNEE_MIN and a < 0.0)
                 or (abs(omega0) >= VELOCITY_MAX and a * omega0 > 0.0))
 
+    def _encoder_velocity(self) -> None:
+        """Motor velocity from encoder counts: 1 kHz difference, 5 ms first-order low-pass."""
+        enc = self.encoder_angle()
+        raw = (enc - self._enc_last) / self.p.dt
+        self._enc_last = enc
+        alpha = self.p.dt / (self.p.dt + 0.005)
+        self.motor_velocity_estimate += alpha * (raw - self.motor_velocity_estimate)
+
     def _record(self) -> None:
         t = self.telemetry
         t.max_spring_torque = max(t.max_spring_torque, abs(self.spring_torque))
@@ -463,6 +478,7 @@ class RokadDevice:
         if self._violates(theta0, omega0):
             self.telemetry.limit_violations += 1
         self._physics_step()
+        self._encoder_velocity()
         self._record()
 
     def advance(self, now: float, max_steps: int = 50) -> list[can.Message]:
@@ -515,7 +531,7 @@ class RokadDevice:
                 (ID_STATUS_KNEE, StatusKnee(self.knee_potentiometer(), self.omega,
                                             self.spring_potentiometer())),
                 (ID_STATUS_MOTOR, StatusMotor(self.spring_torque,
-                                              self.w_m, self.current)),
+                                              self.motor_velocity_estimate, self.current)),
             )
             for fid, frame in frames:
                 self._outbox.append(p.encode(frame, self.tx.next(fid, freeze=frz),
