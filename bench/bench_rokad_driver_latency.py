@@ -7,7 +7,7 @@ knee) it measures from the publication of the first step AssistCommand to
   * torque:   the spring torque at the simulated knee reaching 90 % of the step,
 and the command loop's period statistics over the run. A simulated-time run of the same
 cores (no ROS, no scheduling) gives the mechanical part of the torque latency.
-Usage: python bench/bench_rokad_driver_latency.py [--steps 30]
+Usage: python bench/bench_rokad_driver_latency.py [--steps 30] [--rate 500]
 """
 
 from __future__ import annotations
@@ -68,11 +68,12 @@ def device_rise_time(bench: MockBench) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=30)
+    parser.add_argument("--rate", type=float, default=500.0, help="driver command_rate [Hz]")
     args = parser.parse_args()
     domain = int(os.environ.get("ROS_DOMAIN_ID", "90"))
     ctx = Context()
     rclpy.init(context=ctx, domain_id=domain)
-    bench = MockBench(ctx, watchdog=0.1)
+    bench = MockBench(ctx, watchdog=0.1, driver_params={"command_rate": args.rate})
     setpoint: list[float] = []
     torque: list[float] = []
     rise: list[float] = []
@@ -104,7 +105,7 @@ def main() -> None:
     finally:
         bench.close()
         rclpy.try_shutdown(context=ctx)
-    nominal = 1.0 / 500.0
+    nominal = 1.0 / args.rate
     periods = [b - a for a, b in itertools.pairwise(times)]
     jitter = [abs(p - nominal) for p in periods]
     sim_set, sim_tq = simulated_time_latency()
@@ -120,11 +121,11 @@ def main() -> None:
     print(f"| device setpoint -> 90 % torque on the sim's clock (SEA + knee dynamics) "
           f"| {1e3 * percentile(rise, 0.5):.2f} | {1e3 * percentile(rise, 0.99):.2f} "
           f"| {1e3 * max(rise, default=float('nan')):.2f} |")
-    print(f"| command loop period (nominal 2 ms, {len(periods)} periods) "
+    print(f"| command loop period (nominal {1e3 * nominal:g} ms, {len(periods)} periods) "
           f"| {1e3 * percentile(periods, 0.5):.3f} | {1e3 * percentile(periods, 0.99):.3f} "
           f"| {1e3 * max(periods, default=float('nan')):.3f} |")
     worst = max(jitter, default=float("nan"))
-    print(f"| command loop jitter abs(period - 2 ms) | {1e3 * percentile(jitter, 0.5):.3f} "
+    print(f"| command loop jitter abs(period - nominal) | {1e3 * percentile(jitter, 0.5):.3f} "
           f"| {1e3 * percentile(jitter, 0.99):.3f} | {1e3 * worst:.3f} |")
     print(f"simulated time (cores only, no scheduling): setpoint {1e3 * sim_set:.1f} ms, "
           f"90 % torque {1e3 * sim_tq:.1f} ms")
