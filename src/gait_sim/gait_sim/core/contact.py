@@ -77,8 +77,9 @@ class Floor:
         mu_d = np.full(x.shape, self.mu_dynamic)
         for p in self.patches:
             inside = (x >= p.x_min) & (x < p.x_max)
-            mu_s[inside] = p.mu_static
-            mu_d[inside] = p.mu_dynamic
+            if inside.any():
+                mu_s = np.where(inside, p.mu_static, mu_s)
+                mu_d = np.where(inside, p.mu_dynamic, mu_d)
         return mu_s, mu_d
 
 
@@ -131,49 +132,42 @@ class PointContact:
     def evaluate(self, pos: Array, vel: Array, floor: Floor) -> ContactForces:
         """Floor forces on points at ``pos`` (n, 2) moving with ``vel`` (n, 2); updates modes."""
         p = self.params
-        n = pos.shape[0]
         pen = -pos[:, 1]
         touch = pen > 0.0
-        force = np.zeros((n, 2))
-        stiff = np.zeros((n, 2))
-        damp = np.zeros((n, 2))
         mu_s, mu_d = floor.friction(pos[:, 0])
-        # normal
-        cn = p.c_normal * np.clip(pen / p.damping_ramp, 0.0, 1.0)
-        fn = np.where(touch, p.k_normal * pen - cn * vel[:, 1], 0.0)
-        fn = np.maximum(fn, 0.0)
-        loaded = touch & (fn > 0.0)
-        force[:, 1] = fn
-        stiff[loaded, 1] = p.k_normal
-        damp[loaded, 1] = cn[loaded]
-        # points that left the floor forget their anchor
-        self.anchor[~touch] = np.nan
-        self.sliding[~touch] = False
-        new = touch & np.isnan(self.anchor)
-        self.anchor[new] = pos[new, 0]
+        # normal: spring-damper, damping faded in over the first damping_ramp of penetration
+        cn = p.c_normal * np.clip(pen * (1.0 / p.damping_ramp), 0.0, 1.0)
+        fn = np.maximum(p.k_normal * pen - cn * vel[:, 1], 0.0) * touch
+        loaded = fn > 0.0
+        # points that left the floor forget their anchor; new contacts anchor where they are
+        anchor = self.anchor
+        anchor[~touch] = np.nan
+        self.sliding &= touch
+        new = touch & np.isnan(anchor)
+        anchor[new] = pos[new, 0]
         vx = vel[:, 0]
-        trial = -p.k_tangent * (pos[:, 0] - self.anchor) - p.c_tangent * vx
+        dx = np.where(touch, pos[:, 0] - anchor, 0.0)
+        trial = -p.k_tangent * dx - p.c_tangent * vx
         # sliding points re-stick when slow or reversed
-        restick = self.sliding & (vx * self.slide_dir <= p.v_stick)
-        self.sliding[restick] = False
+        self.sliding &= vx * self.slide_dir > p.v_stick
         # sticking points break loose when the required friction exceeds μ_s F_n
-        breaks = touch & ~self.sliding & (np.abs(trial) > mu_s * fn)
-        if np.any(breaks):
+        limit = mu_s * fn
+        breaks = touch & ~self.sliding & (np.abs(trial) > limit)
+        if breaks.any():
             direction = np.where(np.abs(vx) > 1e-6, np.sign(vx), -np.sign(trial))
-            self.slide_dir[breaks] = direction[breaks]
-            self.sliding[breaks] = True
-        slide = touch & self.sliding
-        stick = touch & ~self.sliding
-        speed = np.abs(vx)
-        mu = mu_d + (mu_s - mu_d) * np.exp(-((speed / p.v_stribeck) ** 2))
-        f_slide = -self.slide_dir * mu * fn
-        ft = np.where(stick, trial, np.where(slide, f_slide, 0.0))
-        # a stuck point with no normal load cannot carry friction
-        ft = np.where(stick, np.clip(ft, -mu_s * fn, mu_s * fn), ft)
-        force[:, 0] = ft
-        stiff[stick & loaded, 0] = p.k_tangent
-        damp[stick & loaded, 0] = p.c_tangent
+            self.slide_dir = np.where(breaks, direction, self.slide_dir)
+            self.sliding |= breaks
+        slide = self.sliding
+        stick = touch & ~slide
+        mu = mu_d + (mu_s - mu_d) * np.exp(-np.square(vx * (1.0 / p.v_stribeck)))
+        ft = np.where(stick, np.clip(trial, -limit, limit), -self.slide_dir * mu * fn * slide)
+        force = np.stack((ft, fn), axis=1)
+        stick_l = (stick & loaded).astype(float)
+        load_f = loaded.astype(float)
+        stiff = np.stack((p.k_tangent * stick_l, p.k_normal * load_f), axis=1)
+        damp = np.stack((p.c_tangent * stick_l, cn * load_f), axis=1)
         # a sliding point drags its anchor along (spring at the friction limit)
-        self.anchor[slide] = pos[slide, 0] + ft[slide] / p.k_tangent
+        if slide.any():
+            anchor[slide] = pos[slide, 0] + ft[slide] * (1.0 / p.k_tangent)
         return ContactForces(force=force, stiffness=stiff, damping=damp, in_contact=touch,
-                             sliding=slide, mu_static=mu_s, mu_dynamic=mu_d)
+                             sliding=slide.copy(), mu_static=mu_s, mu_dynamic=mu_d)

@@ -61,13 +61,23 @@ class Integrator:
                                            np.vstack((sole.local, sole.local)))
         self.q, self.v = biped.standing_state()
         self._bkb = biped.B.T
+        # link COMs and sole points evaluated as one point set
+        self._all = biped.point_set(list(range(7)) + [FOOT_L] * n + [FOOT_R] * n,
+                                    np.vstack((biped.com_local, sole.local, sole.local)))
+        self._jx = np.zeros((2 * n, 9))
+        self._jz = np.zeros((2 * n, 9))
+        self._jx[:, 0] = 1.0
+        self._jz[:, 1] = 1.0
 
     def prepare(self) -> Prepared:
         """Link-COM and sole kinematics of the current state (computed once per step)."""
         b = self.biped
         c, s = b.trig(self.q)
-        pc = b.coms.evaluate(c, s, self.q, self.v)
-        ps = self.sole_points.evaluate(c, s, self.q, self.v)
+        pa = self._all.evaluate(c, s, self.q, self.v)
+        pc = PointKinematics(pos=pa.pos[:7], vel=pa.vel[:7], jx=pa.jx[:7], jz=pa.jz[:7],
+                             acc_bias=pa.acc_bias[:7])
+        ps = PointKinematics(pos=pa.pos[7:], vel=pa.vel[7:], jx=pa.jx[7:], jz=pa.jz[7:],
+                             acc_bias=pa.acc_bias[7:])
         w = b.mass / b.total_mass
         return Prepared(com_points=pc, sole=ps, com=w @ pc.pos, com_vel=w @ pc.vel)
 
@@ -95,7 +105,9 @@ class Integrator:
         A = M + (Bt * (h * kd + h * h * kp)) @ b.B
         pk = prep.sole
         cf = self.contact.evaluate(pk.pos, pk.vel, self.floor)
-        jx, jz = pk.full_jacobians()
+        jx, jz = self._jx, self._jz
+        jx[:, 2:] = pk.jx
+        jz[:, 2:] = pk.jz
         gx = cf.force[:, 0] - h * cf.stiffness[:, 0] * pk.vel[:, 0]
         gz = cf.force[:, 1] - h * cf.stiffness[:, 1] * pk.vel[:, 1]
         Q = Q + jx.T @ gx + jz.T @ gz

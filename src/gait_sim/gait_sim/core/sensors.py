@@ -205,6 +205,7 @@ class ShoeSensorLayout:
     row_of_point: Array         # (n_sole,) pressure row index of each sole contact point
     row_area: Array             # (n_rows,) sole area that loads each row [m²]
     n_cols: int
+    _geometry: dict[tuple[int, int], Array] = field(default_factory=dict, compare=False)
 
     @classmethod
     def from_geometry(cls, shoe: dict[str, object], sole_x: Array) -> ShoeSensorLayout:
@@ -244,13 +245,19 @@ class ShoeSensorLayout:
             fx: floor force on each point along shoe x (n,).
             fz: floor force on each point along shoe z (n,).
         """
-        split = 0.5 * (self.heel_sensor[0] + self.forefoot_sensor[0])
-        out = []
-        for origin, mask in ((self.heel_sensor, sole_x < split),
-                             (self.forefoot_sensor, sole_x >= split)):
-            rx = sole_x[mask] - origin[0]
-            rz = sole_z[mask] - origin[2]
-            Fx, Fz = float(fx[mask].sum()), float(fz[mask].sum())
-            My = float(np.sum(rz * fx[mask] - rx * fz[mask]))   # (r × F)_y
-            out.append(np.array([Fx, 0.0, Fz, 0.0, My, 0.0]))
-        return out[0], out[1]
+        key = (id(sole_x), id(sole_z))
+        geo = self._geometry.get(key)
+        if geo is None:
+            split = 0.5 * (self.heel_sensor[0] + self.forefoot_sensor[0])
+            rows = []
+            for origin, mask in ((self.heel_sensor, sole_x < split),
+                                 (self.forefoot_sensor, sole_x >= split)):
+                m = mask.astype(float)
+                rows += [m, m * (sole_z - origin[2]), m * (sole_x - origin[0])]
+            geo = np.array(rows)          # (6, n): mask, mask*rz, mask*rx per sensor
+            self._geometry[key] = geo
+        a = geo @ fx
+        b = geo @ fz
+        heel = np.array([a[0], 0.0, b[0], 0.0, a[1] - b[2], 0.0])    # My = Σ rz Fx - rx Fz
+        fore = np.array([a[3], 0.0, b[3], 0.0, a[4] - b[5], 0.0])
+        return heel, fore

@@ -278,13 +278,15 @@ class Trial:
             for side, kind in step.events:
                 if kind == "toe_off":
                     self._lay_patch(side)
+            shoe_forces = {}
             for i, side in enumerate(SIDES):
                 sl = slice(i * n, (i + 1) * n)
-                th_f = float(q[2 + FOOT[side]])
+                th_f = float(res.q[2 + FOOT[side]])
                 cf, sf = math.cos(th_f), math.sin(th_f)
                 F = res.applied[sl]
                 fx_shoe = F[:, 0] * cf - F[:, 1] * sf
                 fz_shoe = F[:, 0] * sf + F[:, 1] * cf
+                shoe_forces[side] = (fx_shoe, fz_shoe)
                 heel_z = float(res.sole.pos[sl][0, 1])
                 loaded = fz_shoe > 1.0
                 idx = int(np.argmax(fz_shoe)) if loaded.any() else 0
@@ -299,7 +301,7 @@ class Trial:
             if all(self.truth.feet[s].in_contact for s in SIDES):
                 ds_count += 1
             if (k + 1) % every == 0:
-                yield self._frame(t, res, q, v, events, phase, period)
+                yield self._frame(t, res, q, v, events, phase, period, shoe_forces)
                 events = []
             if self.truth.fallen_at >= 0.0 and t - self.truth.fallen_at >= cfg.stop_after_fall:
                 break
@@ -325,15 +327,16 @@ class Trial:
         s.harness_rms = math.sqrt(harness_sq / max(k + 1, 1))
 
     def _frame(self, t: float, res: Any, q: Array, v: Array, events: list[Event], phase: int,
-               period: float) -> Frame:
+               period: float, shoe_forces: dict[str, tuple[Array, Array]]) -> Frame:
         cfg = self.cfg
         w = self.walker
         n = w.n
-        c, s = w.biped.trig(q)
+        c, s = w.biped.trig(res.q)
         pk = self.imu_points.evaluate(c, s, res.q, res.v)
         acc = pk.acceleration(res.accel)
-        theta = q[2 + self.imu_links]
-        omega = v[2 + self.imu_links]
+        theta = res.q[2 + self.imu_links]
+        omega = res.v[2 + self.imu_links]
+        q, v = res.q, res.v
         f, g = self.imus.read(theta, omega, acc, period, cfg.noisy)
         stamps, keep = self.imus.stamps(t) if cfg.noisy else (np.full(10, t), np.ones(10, bool))
         wrench: dict[str, tuple[Array, Array]] = {}
@@ -343,11 +346,8 @@ class Trial:
         nz = cfg.shoe_noise
         for i, side in enumerate(SIDES):
             sl = slice(i * n, (i + 1) * n)
-            th_f = float(res.q[2 + FOOT[side]])
-            cf, sf = math.cos(th_f), math.sin(th_f)
             F = res.applied[sl]
-            fx_shoe = F[:, 0] * cf - F[:, 1] * sf
-            fz_shoe = F[:, 0] * sf + F[:, 1] * cf
+            fx_shoe, fz_shoe = shoe_forces[side]
             heel, fore = self.layout.wrenches(self.sole.shoe_x, self.sole.shoe_z, fx_shoe,
                                               fz_shoe)
             p = self.layout.pressure(fz_shoe)
@@ -358,9 +358,9 @@ class Trial:
                 p = np.maximum(p + self.rng.normal(0.0, nz.pressure, p.shape), 0.0)
             wrench[side] = (heel, fore)
             pressure[side] = p
-            zmp_num += float(np.sum(F[:, 1] * res.sole.pos[sl, 0]))
-            zmp_den += float(np.sum(F[:, 1]))
-        com, com_vel = w.biped.com(q, v)
+            zmp_num += float(F[:, 1] @ res.sole.pos[sl, 0])
+            zmp_den += float(F[:, 1].sum())
+        com, com_vel = w.last_prep.com, w.last_prep.com_vel
         feet = {side: FootTruth(**{k: getattr(ft, k) for k in (
             "in_contact", "slipping", "slip_onset", "x_s", "xdot_s", "y_s", "mu_static",
             "mu_dynamic", "normal_force", "friction_force")}, cop=ft.cop.copy())

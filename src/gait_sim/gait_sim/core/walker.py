@@ -109,6 +109,7 @@ class Walker:
         integ = self.integrator
         q, v = integ.q, integ.v
         prep = integ.prepare()
+        self.last_prep = prep
         com, com_vel = prep.com, prep.com_vel
         ankles = prep.sole.pos
         ankle_x = {"left": float(np.mean(ankles[: self.n, 0])),
