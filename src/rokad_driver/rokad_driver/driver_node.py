@@ -349,7 +349,8 @@ class RokadDriverNode(LifecycleNode):
             stiffness=float(msg.stiffness), damping=float(msg.damping),
             feedforward_torque=float(msg.feedforward_torque),
             torque_limit=float(msg.torque_limit), duration=float(msg.duration))
-        ok, problem = host.set_target(raw, time.monotonic())
+        ok, problem = host.set_target(raw, time.monotonic(),
+                                      self.get_clock().now().nanoseconds * 1e-9)
         if problem:
             self.get_logger().warning(f"AssistCommand {'clamped' if ok else 'rejected'}: "
                                       f"{problem}", throttle_duration_sec=1.0)

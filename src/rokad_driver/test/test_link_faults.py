@@ -151,3 +151,15 @@ def test_foreign_frames_are_ignored() -> None:
                                        is_extended_id=True), lk.t)
     lk.cycle()
     assert lk.host.safety.assisting and lk.host.counts["foreign_frames"] == 2
+
+
+def test_command_expired_on_arrival_is_reported_and_not_used() -> None:
+    lk = make_link()
+    lk.target = None
+    lk.run(0.2)
+    old = feedforward_target(lk.t - 1.0, 40.0)  # stamped 1 s ago, duration 0.1 s
+    lk.host.set_target(old, lk.t, ros_now=lk.t)
+    lk.run(0.02)
+    assert lk.host.counts["expired_on_arrival"] == 1
+    assert "expired on arrival" in lk.host.last_command_problem
+    assert not lk.host.safety.assisting and lk.device.applied_torque == 0.0

@@ -111,18 +111,32 @@ class RokadHost:
         self.start_time: float | None = None
         self.counts = {"rx": 0, "tx": 0, "crc_errors": 0, "counter_errors": 0,
                        "error_frames": 0, "rejected_commands": 0, "clamped_commands": 0,
-                       "foreign_frames": 0}
+                       "foreign_frames": 0, "expired_on_arrival": 0}
         self.last_command_problem = ""
 
     # ------------------------------------------------------------ commands in
-    def set_target(self, raw: AssistTarget, now: float) -> tuple[bool, str]:
+    def set_target(self, raw: AssistTarget, now: float,
+                   ros_now: float | None = None) -> tuple[bool, str]:
         """Validate and store an AssistCommand.
+
+        Args:
+            raw: the converted message.
+            now: monotonic arrival time [s].
+            ros_now: ROS time at arrival; a command already expired on arrival (stamp +
+                duration in the past: clock mismatch, e.g. a replay without use_sim_time, or
+                a pipeline slower than the duration) is counted and reported.
 
         Returns:
             (accepted, problem): problem is "" or the error / clamp warnings for diagnostics.
         """
         result = validate_assist(raw, self.config.assist_limits)
         with self.lock:
+            tgt = result.target
+            if tgt is not None and ros_now is not None and ros_now > tgt.stamp + tgt.duration:
+                self.counts["expired_on_arrival"] += 1
+                self.last_command_problem = (
+                    f"AssistCommand expired on arrival ({ros_now - tgt.stamp:.3f} s old, "
+                    f"duration {tgt.duration:.3f} s): check use_sim_time / clocks")
             if result.target is None:
                 self.counts["rejected_commands"] += 1
                 self.safety.bad_command(True)
