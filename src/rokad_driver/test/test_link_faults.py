@@ -163,3 +163,16 @@ def test_command_expired_on_arrival_is_reported_and_not_used() -> None:
     assert lk.host.counts["expired_on_arrival"] == 1
     assert "expired on arrival" in lk.host.last_command_problem
     assert not lk.host.safety.assisting and lk.device.applied_torque == 0.0
+
+
+def test_host_estop_then_clear_rearms_both_sides() -> None:
+    lk = make_link()
+    lk.host.estop(lk.t, "operator")
+    lk.run(0.05)
+    assert lk.device.state == RokadStateId.ESTOP and lk.host.safety.state == RokadStateId.ESTOP
+    assert lk.host.clear_fault(lk.t, "operator").success
+    lk.run(0.1)
+    assert lk.device.state == RokadStateId.DISARMED, lk.device.last_event
+    assert lk.host.arm(lk.t).success
+    lk.run(0.2)
+    assert lk.device.state == RokadStateId.ASSISTING and lk.host.safety.assisting
