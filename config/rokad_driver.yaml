@@ -5,7 +5,7 @@
   ros__parameters:
     interface: virtual
     channel: rokad0
-    bitrate: 1000000
+    bitrate: 1000000           # socketcan: set with `ip link ... bitrate`, ignored here
     dbc_path: ""               # "" = config/rokad.dbc of the workspace
     side: right
     autostart: true            # configure + activate at start (DISARMED until /rokad/arm)
