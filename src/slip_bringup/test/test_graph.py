@@ -68,16 +68,15 @@ def test_format_parameter():
     assert format_parameter(["a", "b"]) == '["a", "b"]'
 
 
-def test_overrides_file_is_keyed_by_the_node_and_passed_last(tmp_path):
+def test_overrides_file_is_passed_last(tmp_path):
     g = load_graph(write(tmp_path, """
 nodes:
   - {package: slip_detection, executable: imu_ingest, namespace: /left, params: [a.yaml],
      parameters: {input_reliability: reliable}}
 """))
     (n,) = g.nodes
-    assert n.node_key == "/left/imu_ingest"
     assert yaml.safe_load(n.overrides_yaml()) == {
-        "/left/imu_ingest": {"ros__parameters": {"input_reliability": "reliable"}}}
+        "/**/*": {"ros__parameters": {"input_reliability": "reliable"}}}
     args = n.ros_args(tmp_path / "o.yaml")
     assert args[-2:] == ["--params-file", str(tmp_path / "o.yaml")]
     assert "-p" not in args

@@ -56,22 +56,17 @@ class NodeSpec:
     required: bool = True
     process: str = ""  # nodes with the same non-empty process name share one process
 
-    @property
-    def node_key(self) -> str:
-        """Fully qualified node name, the key of its section in a params file.
-
-        The node name is ``name`` or, by the SlipGuard convention, the executable's name.
-        """
-        return f"{self.namespace.rstrip('/')}/{self.name or self.executable}"
-
     def overrides_yaml(self) -> str:
-        """The inline ``parameters`` as a params file keyed by the node's full name.
+        """The inline ``parameters`` as a params file for this node alone, passed last.
 
-        A ``-p name:=value`` on the command line lands in rcl's ``/**`` wildcard entry, which a
-        node-specific section of an earlier params file (``/left/imu_ingest:``) overrides;
-        a node-keyed params file given last takes precedence over both.
+        A ``-p name:=value`` lands in rcl's ``/**`` entry, which the first params file
+        (``subject.yaml``) already opened, so a node section of a later file
+        (``/left/imu_ingest:`` in ``imu_ingest.yaml``) overrides it. rcl applies the sections
+        in the order their keys first appear: a ``/**/*`` section that only this last file
+        opens is applied after all others, whatever the node's name (the file is given to
+        this node only).
         """
-        return yaml.safe_dump({self.node_key: {"ros__parameters": dict(self.parameters)}},
+        return yaml.safe_dump({"/**/*": {"ros__parameters": dict(self.parameters)}},
                               default_flow_style=False, sort_keys=False)
 
     def ros_args(self, overrides_file: Path | None = None) -> list[str]:
