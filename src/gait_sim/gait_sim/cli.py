@@ -147,7 +147,7 @@ def batch_jobs(a: argparse.Namespace, base: TrialConfig) -> list[tuple[TrialConf
         mu_d = float(rng.choice([0.05, 0.1]))
         slip = SlipConfig(side=str(rng.choice(["left", "right"])),
                           step=int(rng.integers(2, 5)), mu_static=PATCH_STATIC[mu_d],
-                          mu_dynamic=mu_d, length=float(rng.uniform(0.25, 0.8)))
+                          mu_dynamic=mu_d, length=float(rng.uniform(0.2, 0.65)))
         cfg = replace(base, speed=float(rng.uniform(1.0, 1.5)), duration=7.0,
                       seed=int(rng.integers(2**31)), slip=slip,
                       reaction_delay=float(rng.uniform(0.15, 0.4)))

@@ -7,7 +7,9 @@ the same quantity is the load-weighted mean sliding velocity of the loaded sole 
 strike to give x_s. ``y_s`` reports the height of the heel (rear sole point) above the floor.
 A slip starts when |ẋ_s| exceeds ``slip_on_speed`` and the heel then slides at least
 ``min_slip_distance`` before |ẋ_s| falls below ``slip_off_speed`` (shorter slides are the
-micro-slips of normal walking, Perkins 1978; the onset stamp is the speed crossing). It ends
+micro-slips of normal walking, Perkins 1978) while carrying at least ``min_slip_load`` (a
+swing foot brushing the floor is a scuff, not a slip); the onset stamp is the speed
+crossing. It ends
 when |ẋ_s| stays below ``slip_off_speed`` for ``slip_off_time`` or the foot leaves the floor.
 
 Phases (Fig. 4.2): S1 single stance, S2 double stance, S3 single stance with slip,
@@ -41,6 +43,7 @@ class TruthParams:
     slip_off_speed: float = 0.03      # [m/s]
     slip_off_time: float = 0.02       # [s]
     min_slip_distance: float = 0.01   # [m] sliding beyond this is a slip, below a micro-slip
+    min_slip_load: float = 150.0      # [N] a slip carries load; a brushing swing foot does not
     fall_hip_fraction: float = 0.6    # [-] of the leg length
     fall_hat_angle: float = 0.8       # [rad]
 
@@ -65,6 +68,7 @@ class FootTruth:
     candidate: float = -1.0           # [s] time a possible slip started, -1 none
     candidate_x: float = 0.0          # [m] x_s at that time
     onset_x: float = 0.0              # [m] x_s at the onset of the current slip
+    candidate_load: float = 0.0       # [N] largest normal force since the candidate onset
     max_x_s: float = 0.0              # [m] largest |x_s| this stance
     max_xdot_s: float = 0.0           # [m/s] largest |ẋ_s| this stance
     last: dict[int, float] = field(default_factory=dict)  # event -> time of the previous one
@@ -145,14 +149,17 @@ class TruthTracker:
             if f.slipping:
                 f.max_xdot_s = max(f.max_xdot_s, speed)
             if not f.slipping and f.candidate < 0.0 and speed > p.slip_on_speed:
-                f.candidate = t            # possible slip: confirm by distance
+                f.candidate = t            # possible slip: confirm by distance and load
                 f.candidate_x = f.x_s - f.xdot_s * dt
                 f.max_xdot_s = speed
+                f.candidate_load = fn
             elif not f.slipping and f.candidate >= 0.0:
                 f.max_xdot_s = max(f.max_xdot_s, speed)
+                f.candidate_load = max(f.candidate_load, fn)
                 if speed < p.slip_off_speed:
                     f.candidate = -1.0     # a micro-slip, not a slip
-                elif abs(f.x_s - f.candidate_x) >= p.min_slip_distance:
+                elif (abs(f.x_s - f.candidate_x) >= p.min_slip_distance
+                      and f.candidate_load >= p.min_slip_load):
                     f.slipping = True
                     f.slip_onset = f.candidate
                     f.onset_x = f.candidate_x
