@@ -43,15 +43,17 @@ def results() -> list[dict[str, Any]]:
         _stance(1.0, True, 1.060, onset=1.010, xs=0.003),
         _stance(2.0, False, None), _stance(3.0, False, 3.05),  # one false detection
         _stance(4.0, False, None, normal=False),  # ambiguous: neither slip nor normal
-    ], outside=1, assist=[{"onset_to_torque": 0.080, "first_torque": 1.09}],
+    ], outside=1, assist=[{"onset_to_torque": 0.080, "first_torque": 1.09, "detection": 1.06}],
         episodes=[{"actual": 0.50, "predicted": 0.40}])
     b = _result("b.mcap", [
         _stance(1.5, True, 1.590, onset=1.520, xs=0.004),
         _stance(2.5, True, None, onset=2.510),  # missed
         _stance(3.5, False, None), _stance(4.5, False, None),
-    ], assist=[{"onset_to_torque": 0.120, "first_torque": 1.64},
-               {"onset_to_torque": None, "first_torque": None}],
+    ], assist=[{"onset_to_torque": 0.120, "first_torque": 1.64, "detection": 1.59},
+               {"onset_to_torque": None, "first_torque": None, "detection": None}],
         episodes=[{"actual": 0.30, "predicted": 0.35}])
+    b["device_faults"] = [{"t": 5.3, "side": "right", "fault_flags": 320,
+                           "reason": "device fault LIMIT"}]
     return [a, b]
 
 
@@ -71,7 +73,8 @@ def test_pooled_metrics() -> None:
     assert sd["n"] == 2 and sd["error"]["median"] == pytest.approx(-0.025)
     ot = agg["onset_to_knee_torque"]
     assert ot["n"] == 2 and ot["max"] == pytest.approx(0.120)
-    assert agg["assist_without_torque"] == 1
+    assert agg["assist_without_torque"] == 1 and agg["assist_detected_without_torque"] == 0
+    assert agg["device_faults"] == ["b.mcap right 5.300 s: device fault LIMIT (flags 0x140)"]
     text = "\n".join(summary_lines(agg))
     assert "2/3 (recall 67 %)" in text and "250.0 per 1000 normal steps" in text
     assert "median 100.0" in text  # onset to torque: median of 80 and 120 ms

@@ -137,7 +137,8 @@ def _read_truth(path: Path) -> tuple[list[tuple[float, str, int]], list[Any],
 
 def assist_timeline(legs: dict[str, tuple[float, Any]],
                     contact: dict[str, list[tuple[float, bool, float, float]]],
-                    device_side: str) -> tuple[list[float], list[float], list[float]]:
+                    device_side: str
+                    ) -> tuple[list[float], list[float], list[float], list[dict[str, Any]]]:
     """Knee spring torque of the simulated ROKAD driven by the recovery core.
 
     Args:
@@ -146,7 +147,8 @@ def assist_timeline(legs: dict[str, tuple[float, Any]],
         device_side: leg wearing the device.
 
     Returns:
-        Link times, spring torque [N m] and commanded (host) torque [N m] of the device.
+        Link times, spring torque [N m] and commanded (host) torque [N m] of the device, and
+        the safe-state entries (FAULT/ESTOP: time, fault flags, reason) of the host.
     """
     from balance_control.core.recovery import BalanceRecovery  # type: ignore[import-untyped,unused-ignore]
     from balance_control.params import build_recovery_config, default_values  # type: ignore[import-untyped,unused-ignore]
@@ -219,13 +221,21 @@ def assist_timeline(legs: dict[str, tuple[float, Any]],
     tt: list[float] = []
     spring: list[float] = []
     commanded: list[float] = []
+    faults: list[dict[str, Any]] = []
     end = stamps[-1] if stamps else 0.0
+    was_safe = False
     while link.t < end:
         link.cycle()
+        snap = link.host.snapshot(link.t, link.t)
         tt.append(link.t)
         spring.append(float(link.device.spring_torque))
-        commanded.append(float(link.host.snapshot(link.t, link.t).commanded_torque))
-    return tt, spring, commanded
+        commanded.append(float(snap.commanded_torque))
+        safe = int(snap.state) >= 3  # FAULT or ESTOP
+        if safe and not was_safe:
+            faults.append({"t": link.t, "side": device_side, "fault_flags": int(snap.fault_flags),
+                           "reason": str(snap.last_event)})
+        was_safe = safe
+    return tt, spring, commanded, faults
 
 
 # ------------------------------------------------------------------------------ per bag
@@ -292,10 +302,11 @@ def evaluate_bag(path_s: str, opts: BatchOptions) -> dict[str, Any]:
         if not legs:
             break
         try:
-            tt, spring, commanded = assist_timeline(legs, contact, dev)
+            tt, spring, commanded, faults = assist_timeline(legs, contact, dev)
         except Exception as err:  # the model failing on one bag must not stop the batch
             out["errors"].append(f"assist model ({dev}): {err!r}")
             continue
+        out["device_faults"] = out.get("device_faults", []) + faults
         ta, sa = np.array(tt), np.abs(np.array(spring))
         for s in slips:
             if s["side"] != dev:
@@ -360,6 +371,11 @@ def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
         "onset_to_knee_torque": distribution([a["onset_to_torque"] for a in assist]),
         "assist_slips": len(assist),
         "assist_without_torque": sum(1 for a in assist if a["first_torque"] is None),
+        "assist_detected_without_torque": sum(1 for a in assist if a["first_torque"] is None
+                                              and a["detection"] is not None),
+        "device_faults": [f"{r['bag']} {f['side']} {f['t']:.3f} s: {f['reason']} "
+                          f"(flags {f['fault_flags']:#x})"
+                          for r in results for f in r.get("device_faults", [])],
         "errors": [f"{r['bag']}: {e}" for r in results for e in r["errors"]],
     }
 
@@ -396,7 +412,10 @@ def summary_lines(agg: dict[str, Any]) -> list[str]:
             f"max {sd['error']['max']:+.3f} s"),
         "slip onset to knee torque > 1 N m (simulated ROKAD): "
         + _ms(agg["onset_to_knee_torque"])
-        + f"; {agg['assist_without_torque']} of {agg['assist_slips']} slips without torque",
+        + f"; {agg['assist_without_torque']} of {agg['assist_slips']} slips without torque "
+        f"({agg['assist_detected_without_torque']} of them detected)",
+        f"simulated ROKAD safe-state entries in the assist model: {len(agg['device_faults'])}"
+        + "".join(f"\n  {f}" for f in agg["device_faults"][:10]),
     ]
     return lines
 
@@ -536,7 +555,8 @@ def run_batch(src: Path, out: Path, workers: int = 2, device_side: str = "slippi
         print(line)
     for e in agg["errors"][:10]:
         print(f"warning: {e}")
-    per_bag = [{k: r[k] for k in ("bag", "stances", "outside", "episodes", "assist", "errors")}
+    per_bag = [{k: r.get(k, []) for k in ("bag", "stances", "outside", "episodes", "assist",
+                                            "device_faults", "errors")}
                | {"seconds": r.get("seconds")} for r in results]
     doc = {"summary": agg, "figures": figs, "bags": per_bag,
            "options": {"device_side": device_side, "slip_distance": slip_distance,
