@@ -9,8 +9,12 @@ Without arguments it evaluates ``bags/*.mcap`` (the gait_sim benchmark set). Eac
 is replayed through the slip detector core from its raw IMU topics (rotated into the LegImu
 frames with config/imu_ingest.yaml, as imu_ingest does) or from ``/{side}/imu/leg``.
 Ground truth: ``/ground_truth/{side}/gait_event`` heel strikes define the stances;
-``/ground_truth/{side}/slip`` gives x_s. A stance is a slip if the true |x_s| exceeds
-``--slip-distance`` within 400 ms of heel strike, normal if it stays below ``--normal-distance``.
+``/ground_truth/{side}/slip`` gives x_s; gait_sim's slip list (bag metadata) gives each slide's
+onset, end and distance. A stance is a slip if a slide starting in it lasts at least
+``--min-duration`` (30 ms) and covers ``--slip-distance`` (2 cm); it is normal if no slide
+in it lasts 30 ms and covers ``--normal-distance`` (5 mm): the few-millisecond heel-strike
+skids of the simulator's compliant contact do not make a stance a slip. Without a slip list
+the stance is labelled from the true |x_s| within 400 ms.
 
 Prints, per bag and pooled: slips detected / total, false detections in normal stances and
 outside any stance, detection latency after the true heel strike and after the true slip
@@ -48,6 +52,8 @@ class StanceEval:
     is_normal: bool
     max_slip: float
     onset: float
+    patch: bool = False  # the drawn slip on the low-friction patch
+    after_patch: bool = False  # a reaction step after the patch slip (not scored)
     detection: float = math.nan
     xs_rms_100ms: float = math.nan
     xs_err_max_100ms: float = math.nan
@@ -64,6 +70,7 @@ class Totals:
 
 def evaluate_leg(
     bag: str, leg: LegData, r: ReplayResult, slip_distance: float, normal_distance: float,
+    min_duration: float = 0.03,
 ) -> tuple[list[StanceEval], int]:
     """Match the detections of one leg replay to its true stances."""
     tr = leg.truth
@@ -73,12 +80,27 @@ def evaluate_leg(
     for i, hs in enumerate(hs_true):
         nxt = hs_true[i + 1] if i + 1 < len(hs_true) else math.inf
         end = min(hs + 0.4, nxt)
-        m = (tr.t >= hs) & (tr.t <= end) & (tr.in_contact > 0)
-        max_slip = float(np.max(np.abs(tr.x_s[m]))) if m.any() else 0.0
-        ons = [t for t in onsets if hs - 1e-3 <= t < end]
-        out.append(StanceEval(bag, leg.side, hs, max_slip >= slip_distance,
-                              max_slip < normal_distance, max_slip,
-                              ons[0] if ons else math.nan))
+        # gait_sim's slip list: a slip is a sustained slide (not an impact skid)
+        near = [sl for sl in tr.slips if hs - 0.01 <= sl.get("onset", -1.0) < end]
+        sustained = [sl for sl in near if sl.get("end", 0.0) - sl["onset"] >= min_duration
+                     and abs(sl.get("distance", 0.0)) >= slip_distance]
+        if tr.slips or not tr.t.size:
+            max_slip = max((abs(sl.get("distance", 0.0)) for sl in sustained), default=0.0)
+            is_slip = bool(sustained)
+            is_normal = not any(sl.get("end", 0.0) - sl["onset"] >= min_duration
+                                and abs(sl.get("distance", 0.0)) >= normal_distance
+                                for sl in near)
+        else:  # no slip list: from the x_s ground truth
+            m = (tr.t >= hs) & (tr.t <= end) & (tr.in_contact > 0)
+            max_slip = float(np.max(np.abs(tr.x_s[m]))) if m.any() else 0.0
+            is_slip, is_normal = max_slip >= slip_distance, max_slip < normal_distance
+        ons = sorted(sl["onset"] for sl in (sustained or near))
+        if not ons:
+            ons = [t for t in onsets if hs - 1e-3 <= t < end]
+        patch = any(sl.get("mu_dynamic", 1.0) < 0.5 for sl in sustained)
+        after = math.isfinite(tr.patch_onset) and hs > tr.patch_onset - 0.01 and not patch
+        out.append(StanceEval(bag, leg.side, hs, is_slip and not after, is_normal and not after,
+                              max_slip, ons[0] if ons else math.nan, patch, after))
     outside = 0
     for det_hs, det_t in r.detections:
         cands = [s for s in out if s.hs - 0.03 <= det_t <= s.hs + 0.45]
@@ -119,9 +141,15 @@ def report(tot: Totals, title: str) -> None:
     found = [s for s in slips if math.isfinite(s.detection)]
     false = [s for s in normal if math.isfinite(s.detection)]
     print(f"== {title}")
-    print(f"slips detected: {len(found)}/{len(slips)}   false detections: {len(false)} in "
-          f"{len(normal)} normal stances, {tot.outside} outside any stance   "
-          f"(ambiguous stances, {len(st) - len(slips) - len(normal)}, not scored)")
+    patch = [s for s in slips if s.patch]
+    after = [s for s in st if s.after_patch]
+    n_patch = sum(math.isfinite(s.detection) for s in patch)
+    print(f"slips detected: {len(found)}/{len(slips)} ({n_patch}"
+          f"/{len(patch)} on the patch)   false detections: {len(false)} in {len(normal)} normal "
+          f"stances, {tot.outside} outside any stance")
+    print(f"  not scored: {len(after)} reaction stances after a patch slip "
+          f"({sum(math.isfinite(s.detection) for s in after)} flagged), "
+          f"{len(st) - len(slips) - len(normal) - len(after)} ambiguous")
     print("  " + _dist("latency after true heel strike",
                        [s.detection - s.hs for s in found], "ms", 1e3))
     print("  " + _dist("latency after true slip onset",
@@ -213,6 +241,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mounting", default=str(ROOT / "config/imu_ingest.yaml"))
     ap.add_argument("--slip-distance", type=float, default=0.02, help="[m]")
     ap.add_argument("--normal-distance", type=float, default=0.005, help="[m]")
+    ap.add_argument("--min-duration", type=float, default=0.03, help="[s] of a slide")
     ap.add_argument("--plots", default=None, help="directory for the figures")
     ap.add_argument("--quiet", action="store_true", help="pooled figures only")
     args = ap.parse_args(argv)
@@ -238,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
             values["sample_rate_hz"] = sample_rate(leg.data)
             r = replay(DetectorConfig.from_values(values), leg.data)
             sts, outside = evaluate_leg(path.name, leg, r, args.slip_distance,
-                                        args.normal_distance)
+                                        args.normal_distance, args.min_duration)
             for t_ in (per_bag, tot):
                 t_.stances += sts
                 t_.outside += outside

@@ -13,6 +13,9 @@
       swing_rate_threshold_deg_s: 100.0  # [deg/s] shank rate below minus this marks swing (arms heel-strike search)
       heel_strike_min_rate_deg_s: -60.0  # [deg/s] the first shank-rate peak after swing must reach this
       heel_strike_debounce: 0.012  # [s] a peak counts once it stays the maximum this long
+      heel_rate_jump_deg_s: 143.0  # [deg/s] foot slap: heel-rate change within jump_window = heel strike (0 = off)
+      jump_window: 0.005  # [s] window of the foot-slap test
+      min_swing_time: 0.15  # [s] the foot-slap test starts this long after swing onset
       refractory_time: 0.35  # [s] no new heel strike sooner
       min_stride_time: 0.6  # [s] shortest plausible stride
       max_stride_time: 2.5  # [s] a longer stride starts a new walking bout (stride_time NaN)

@@ -50,6 +50,11 @@ class LegTruth:
     in_contact: FloatArray
     slip_onset: FloatArray  # [s] per sample, NaN when none yet this stance
     events: list[tuple[int, float]] = field(default_factory=list)  # (kind, t)
+    #: gait_sim's slip list (bag metadata ``gait_sim_result``), times from the first stamp:
+    #: dicts with onset, end, distance, peak_speed, mu_dynamic (this side only)
+    slips: list[dict[str, float]] = field(default_factory=list)
+    #: first slide on the low-friction patch (mu_dynamic < 0.5), either side; NaN if none
+    patch_onset: float = math.nan
 
 
 @dataclass
@@ -151,6 +156,21 @@ def load_leg(
         for rec in reader.messages(topics=[gt_event]):
             m = rec.msg
             events.append((int(m.event), (_stamp_ns(m.header.stamp) - t0) * 1e-9))
+    slips: list[dict[str, float]] = []
+    patch_onset = math.nan
+    for key, entry in reader.metadata().get("gait_sim_result", {}).items():
+        if not key.startswith("slip") or "=" not in entry:
+            continue
+        fields = dict(kv.split("=", 1) for kv in entry.split(","))
+        rec_ = {k: float(v) for k, v in fields.items() if k != "side"}
+        for k in ("onset", "end"):
+            if k in rec_:
+                rec_[k] -= t0 * 1e-9
+        if rec_.get("mu_dynamic", 1.0) < 0.5 and "onset" in rec_:
+            patch_onset = min(patch_onset, rec_["onset"]) if math.isfinite(patch_onset) \
+                else rec_["onset"]
+        if fields.get("side") == side:
+            slips.append(rec_)
     truth = LegTruth(np.array(tt), np.array(xs), np.array(slipping), np.array(contact),
-                     np.array(onset), events)
+                     np.array(onset), events, slips, patch_onset)
     return LegData(side=side, data=data, t0_ns=t0, truth=truth, source=source)

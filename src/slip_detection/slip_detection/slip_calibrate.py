@@ -23,7 +23,7 @@ import numpy as np
 import yaml
 
 from slip_detection.bag_data import load_leg
-from slip_detection.core.calibration import calibrate, params_yaml
+from slip_detection.core.calibration import calibrate, calibrate_envelope, params_yaml
 from slip_detection.core.config import PARAMETERS, DetectorConfig, ParamValue
 from slip_detection.core.detector import ReplayResult, replay
 from slip_detection.core.errors import SlipDetectionError
@@ -71,6 +71,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--k", type=float, default=2.0, help="standard deviations (seed: 2)")
     ap.add_argument("--window", type=float, default=0.15,
                     help="[s] search P_n this long after heel strike")
+    ap.add_argument("--rule", choices=["seed", "envelope"], default="seed",
+                    help="seed: ch. 5.5.3 (trough of the mean profile, k std); envelope: the "
+                         "largest gamma flagging no calibration stance minus k std, S_s kept")
     ap.add_argument("--params-file", action="append", default=[],
                     help="ROS params files with subject.* and slip_detector values")
     ap.add_argument("--mounting", default=None, help="imu_ingest params file (raw IMU bags)")
@@ -82,7 +85,11 @@ def main(argv: list[str] | None = None) -> int:
         values["sample_rate_hz"] = sample_rate(legs[0].data)
         cfg = DetectorConfig.from_values(values)
         results: list[ReplayResult] = [replay(cfg, leg.data) for leg in legs]
-        cal = calibrate(results, window=args.window, k=args.k)
+        if args.rule == "seed":
+            cal = calibrate(results, window=args.window, k=args.k)
+        else:
+            cal = calibrate_envelope(results, cfg.indicator.slip_threshold,
+                                     beta=cfg.indicator.beta, k=args.k)
     except (SlipDetectionError, ValueError, OSError) as err:
         print(f"slip_calibrate: {err}", file=sys.stderr)
         return 2
@@ -97,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         flagged += len(r.detections)
         total += r.counters.heel_strikes
     print(f"gamma = {cal.gamma_deg_s2:.1f} deg/s^2, S_s = {cal.slip_threshold:.3f} m/s^2 from "
-          f"{cal.n_stances} stances (P_n at {cal.peak_time * 1000:.0f} ms); with these values "
+          f"{cal.n_stances} stances ({args.rule} rule); with these values "
           f"{flagged} of {total} calibration stances would be flagged; wrote {args.out}")
     return 0
 

@@ -61,3 +61,36 @@ def test_implausibly_short_stride_is_rejected():
             events += det.update(t, 1e-3, w, 0.0)
             t += 1e-3
     assert [e.kind for e in events] == [HEEL_STRIKE]
+
+
+def test_foot_slap_marks_the_heel_strike_before_the_shank_peak():
+    """A jolt of the heel rate after swing is the heel strike, even while the shank still
+    rotates backwards (the first shank-rate peak would come much later)."""
+    det = GaitEventDetector(EventConfig())
+    events = []
+    t = 0.0
+    for k in range(600):
+        w_s = -3.0  # swinging all along
+        w_h = -2.0 if k < 300 else 3.0  # foot slap at k = 300 (0.3 s)
+        events += det.update(t, 1e-3 if k else 0.0, w_s, w_h)
+        t += 1e-3
+    hs = [e for e in events if e.kind == HEEL_STRIKE]
+    assert len(hs) == 1
+    assert hs[0].stamp == pytest.approx(0.3, abs=1.5e-3)
+    assert hs[0].detection_delay == 0.0
+    # off: only the seed's shank-rate peak counts, so no heel strike here
+    seed_only = GaitEventDetector(EventConfig(heel_rate_jump=0.0))
+    t = 0.0
+    for k in range(600):
+        assert seed_only.update(t, 1e-3, -3.0, -2.0 if k < 300 else 3.0) == []
+        t += 1e-3
+
+
+def test_foot_slap_needs_a_minimum_swing_time():
+    det = GaitEventDetector(EventConfig())
+    t = 0.0
+    events = []
+    for k in range(100):  # a jolt 50 ms after swing onset is not a heel strike
+        events += det.update(t, 1e-3, -3.0, 0.0 if k < 50 else 4.0)
+        t += 1e-3
+    assert events == []

@@ -104,14 +104,66 @@ def calibrate(
     )
 
 
+def calibrate_envelope(
+    results: Sequence[ReplayResult], slip_threshold: float, beta: float = math.e,
+    k: float = 2.0, min_stances: int = 5,
+) -> Calibration:
+    """The largest gamma that flags no calibration stance, minus k standard deviations.
+
+    An alternative to the seed's rule for data whose normal stances have short troughs of
+    thetaddot_HH (heel-strike transients) away from the mean profile's trough: inside each
+    normal stance window (detected heel strike to heel off), every sample with a positive
+    heel acceleration bounds gamma by ``thetaddot_deg - ln(xddot_s / S_s) / ln(beta)`` (the
+    S_I >= S_s test solved for gamma); the stance's bound is the minimum over its window, and
+    gamma is the mean of the bounds minus ``k`` standard deviations, never above their minimum.
+
+    Raises:
+        CalibrationError: fewer than ``min_stances`` usable stances.
+    """
+    deg = 180.0 / math.pi
+    bounds: list[float] = []
+    for r in results:
+        hs = [e.stamp for e in r.events if e.kind == HEEL_STRIKE]
+        ho = [e.stamp for e in r.events if e.kind == HEEL_OFF]
+        for t_hs in hs:
+            later = [t for t in ho if t > t_hs]
+            if not later:
+                continue
+            m = (r.t >= t_hs) & (r.t <= later[0]) & (r.heel_acceleration > 0.0)
+            if not m.any():
+                bounds.append(math.inf)
+                continue
+            b = r.theta_hh_ddot[m] * deg - np.log(r.heel_acceleration[m] / slip_threshold) / (
+                math.log(beta))
+            bounds.append(float(b.min()))
+    finite = np.array([b for b in bounds if math.isfinite(b)])
+    if len(finite) < min_stances:
+        raise CalibrationError(
+            f"only {len(finite)} usable normal stances (need {min_stances}): record more "
+            "normal walking or check that heel strikes and heel offs are detected")
+    gamma = min(float(finite.mean() - k * finite.std(ddof=1)), float(finite.min()))
+    empty = np.zeros((0, 0))
+    return Calibration(
+        gamma_deg_s2=gamma, slip_threshold=slip_threshold, n_stances=len(bounds),
+        peak_time=math.nan, theta_mean_deg_s2=float(finite.mean()),
+        theta_std_deg_s2=float(finite.std(ddof=1)), xdd_mean=math.nan, xdd_std=math.nan,
+        grid=np.zeros(0), theta_profiles=empty, xdd_profiles=empty,
+    )
+
+
 def params_yaml(cal: Calibration, sources: Sequence[str], k: float) -> str:
     """A ROS params file setting the calibrated gamma and S_s for every slip_detector."""
+    if math.isnan(cal.peak_time):
+        how = (f"# envelope rule: per-stance gamma bounds {cal.theta_mean_deg_s2:.1f} +- "
+               f"{cal.theta_std_deg_s2:.1f} deg/s^2; k = {k}")
+    else:
+        how = (f"# P_n at {cal.peak_time * 1000:.0f} ms after heel strike; thetaddot_HH there "
+               f"{cal.theta_mean_deg_s2:.1f} +- {cal.theta_std_deg_s2:.1f} deg/s^2, xddot_s "
+               f"{cal.xdd_mean:.3f} +- {cal.xdd_std:.3f} m/s^2; k = {k}")
     lines = [
         "# slip_detector calibration written by slip_calibrate (seed ch. 5.5.3)",
         f"# {cal.n_stances} normal stances from: {', '.join(sources)}",
-        f"# P_n at {cal.peak_time * 1000:.0f} ms after heel strike; thetaddot_HH there "
-        f"{cal.theta_mean_deg_s2:.1f} +- {cal.theta_std_deg_s2:.1f} deg/s^2, xddot_s "
-        f"{cal.xdd_mean:.3f} +- {cal.xdd_std:.3f} m/s^2; k = {k}",
+        how,
         "/**/slip_detector:",
         "  ros__parameters:",
         "    indicator:",

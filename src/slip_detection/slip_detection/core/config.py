@@ -61,6 +61,12 @@ _DETECTOR = [
               "[deg/s] the first shank-rate peak after swing must reach this", -1000.0, 1000.0),
     ParamSpec("events.heel_strike_debounce", 0.012,
               "[s] a peak counts once it stays the maximum this long", 0.0, 0.1),
+    ParamSpec("events.heel_rate_jump_deg_s", 143.0,
+              "[deg/s] foot slap: a heel-rate change this large within jump_window is a heel "
+              "strike (0 = off, seed: shank-rate peak only)", 0.0, 5000.0),
+    ParamSpec("events.jump_window", 0.005, "[s] window of the foot-slap test", 0.0005, 0.05),
+    ParamSpec("events.min_swing_time", 0.15,
+              "[s] the foot-slap test starts this long after swing onset", 0.0, 1.0),
     ParamSpec("events.refractory_time", 0.35, "[s] no new heel strike sooner", 0.05, 2.0),
     ParamSpec("events.min_stride_time", 0.6, "[s] shortest plausible stride", 0.1, 5.0),
     ParamSpec("events.max_stride_time", 2.5,
@@ -156,6 +162,9 @@ class EventConfig:
     swing_rate: float = math.radians(100.0)
     heel_strike_min_rate: float = math.radians(-60.0)
     debounce: float = 0.012
+    heel_rate_jump: float = math.radians(143.0)
+    jump_window: float = 0.005
+    min_swing_time: float = 0.15
     refractory: float = 0.35
     min_stride: float = 0.6
     max_stride: float = 2.5
@@ -232,6 +241,9 @@ class DetectorConfig:
                 swing_rate=math.radians(v["events.swing_rate_threshold_deg_s"]),
                 heel_strike_min_rate=math.radians(v["events.heel_strike_min_rate_deg_s"]),
                 debounce=v["events.heel_strike_debounce"],
+                heel_rate_jump=math.radians(v["events.heel_rate_jump_deg_s"]),
+                jump_window=v["events.jump_window"],
+                min_swing_time=v["events.min_swing_time"],
                 refractory=v["events.refractory_time"],
                 min_stride=v["events.min_stride_time"],
                 max_stride=v["events.max_stride_time"],

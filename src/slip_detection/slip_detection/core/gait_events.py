@@ -9,6 +9,11 @@ shank rotates forward over the foot).
   strike within ``refractory`` s of the previous one, and strides shorter than ``min_stride``
   are rejected as implausible. A stride longer than ``max_stride`` starts a new walking bout
   (its stride_time is NaN). No swing, no heel strike: standing still never opens a stance.
+* Foot slap (optional, ``heel_rate_jump`` > 0): a change of the heel rate w_h by more than
+  ``heel_rate_jump`` within ``jump_window`` s, at least ``min_swing_time`` s after the swing
+  started, is the heel strike too (whichever comes first). The foot's rotation is jolted
+  when the heel lands; in gait_sim bags this marks the contact within ~2 ms, while the
+  shank-rate peak comes ~40 ms later, and in slips (the shank rotating backwards) much later.
 * Heel off: integrate w_s from the heel strike (zero initial value) to theta_Sh, then the heel
   gyro w_h (zero initial value) to theta_He (seed: 22 deg and 3 deg).
 * Toe off: the last peak of w_s between heel off and the next swing onset (reported at the
@@ -21,6 +26,7 @@ The stance window (slip test) runs from heel strike to heel off, or ends after
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -64,6 +70,8 @@ class GaitEventDetector:
         self._theta_sh = 0.0  # shank rotation since the heel-strike candidate
         self._theta_he = 0.0
         self._heel_integrating = False
+        self._swing_t = math.nan
+        self._heel_hist: deque[tuple[float, float]] = deque()
 
     def reset(self) -> None:
         """Forget everything (time jump, silence): wait for the next swing."""
@@ -81,10 +89,25 @@ class GaitEventDetector:
             return math.nan
         return stamp - last
 
-    def _start_swing(self) -> None:
+    def _start_swing(self, t: float) -> None:
         self.phase = Phase.SWING
         self._cand_t = math.nan
         self._cand_w = -math.inf
+        self._swing_t = t
+        self._heel_hist.clear()
+
+    def _foot_slap(self, t: float, w_h: float) -> bool:
+        """True when w_h changed by more than heel_rate_jump within jump_window."""
+        cfg = self.cfg
+        if cfg.heel_rate_jump <= 0.0:
+            return False
+        hist = self._heel_hist
+        hist.append((t, w_h))
+        while hist and t - hist[0][0] > cfg.jump_window:
+            hist.popleft()
+        if t - self._swing_t < cfg.min_swing_time:
+            return False
+        return any(abs(w_h - w) > cfg.heel_rate_jump for _, w in hist)
 
     def update(self, t: float, dt: float, w_s: float, w_h: float) -> list[GaitEventData]:
         """Process one sample; return the events it completes (usually none).
@@ -100,10 +123,15 @@ class GaitEventDetector:
         phase = self.phase
         if phase == Phase.WAIT_SWING:
             if w_s < -cfg.swing_rate:
-                self._start_swing()
+                self._start_swing(t)
         elif phase == Phase.SWING:
             self._theta_sh += w_s * dt
-            if w_s < -cfg.swing_rate:
+            if self._foot_slap(t, w_h):
+                self._cand_t = t
+                self._cand_w = w_s
+                self._theta_sh = 0.0
+                events.extend(self._confirm_heel_strike(t))
+            elif w_s < -cfg.swing_rate:
                 # still (or again) swinging: any earlier candidate was a terminal-swing wobble
                 self._cand_t = math.nan
                 self._cand_w = -math.inf
@@ -121,7 +149,7 @@ class GaitEventDetector:
                     GaitEventData(TOE_OFF, self._cand_t, self._stride(TOE_OFF, self._cand_t),
                                   t - self._cand_t)
                 )
-            self._start_swing()
+            self._start_swing(t)
         elif w_s > self._cand_w:
             self._cand_t = t
             self._cand_w = w_s
@@ -153,7 +181,7 @@ class GaitEventDetector:
             return []
         if w_s < -cfg.swing_rate and elapsed > cfg.refractory:
             # a swing started without a detected heel off: close the window
-            self._start_swing()
+            self._start_swing(t)
             return []
         if self._heel_integrating:
             self._theta_he += w_h * dt
