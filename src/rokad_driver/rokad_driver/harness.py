@@ -56,7 +56,8 @@ class MockBench:
         self.context = context
         self.watchdog = watchdog
         dp = {"status_timeout": watchdog, "command_timeout": watchdog, **(driver_params or {})}
-        sp = {"command_timeout": watchdog, "wearer_stiffness": 200.0,
+        # the wearer co-contracts: 200 N m/rad about 30 deg, 5 N m s/rad (settles in ~0.2 s)
+        sp = {"command_timeout": watchdog, "wearer_stiffness": 200.0, "knee_damping": 5.0,
               "initial_knee_angle_deg": 30.0, **(sim_params or {})}
         self.driver: RokadDriverNode
         self.sim: RokadSimNode
@@ -100,9 +101,9 @@ class MockBench:
         return fut.result()
 
     def make_command(self, torque: float, stiffness: float = 0.0, target: float = 0.5,
-                     mode: float = 1, limit: float = 90.0, duration: float = 0.1,
+                     mode: float = 1, limit: float = 90.0, duration: float | None = None,
                      damping: float = 0.0) -> AssistCommand:
-        """An AssistCommand stamped now (driver clock)."""
+        """An AssistCommand stamped now (driver clock); duration defaults to the watchdog."""
         msg = AssistCommand()
         msg.header.stamp = self.driver.get_clock().now().to_msg()
         msg.side = "right"
@@ -113,7 +114,7 @@ class MockBench:
         msg.damping = damping
         msg.feedforward_torque = torque
         msg.torque_limit = limit
-        msg.duration = duration
+        msg.duration = self.watchdog if duration is None else duration
         return msg
 
     def start_assist(self, torque: float, rate: float = 100.0, **kw: float) -> None:
@@ -165,18 +166,22 @@ class MockBench:
         return None
 
     def wait_link(self, timeout: float = 3.0) -> None:
-        """Wait until the driver sees fresh status and heartbeat frames."""
+        """Wait until the driver sees fresh status and heartbeat frames.
+
+        Also waits for the first /rokad/state and /rokad/joint_states at the client: the
+        first message of a type loads its C type support (dlopen with the GIL held), which
+        stalled every thread of the process for > 100 ms on this machine and tripped the
+        watchdogs when it happened in the middle of an assist.
+        """
         if self.wait_for(lambda: self.driver.host is not None
-                         and self.driver.host.safety.link_ready(time.monotonic()),
+                         and self.driver.host.safety.link_ready(time.monotonic())
+                         and bool(self.states) and bool(self.joint_states),
                          timeout) is None:
             raise TimeoutError("no device status/heartbeat on the bus")
 
     def arm_and_assist(self, torque: float, settle_torque: float = 0.8) -> float:
         """Arm through the service, assist, wait for the spring torque; return the latency."""
-        ok = self.wait_for(lambda: self.driver.host is not None
-                           and self.driver.host.safety.link_ready(time.monotonic()), 3.0)
-        if ok is None:
-            raise TimeoutError("no device status")
+        self.wait_link()
         res = self.call("arm")
         if not res.success:
             raise RuntimeError(f"arm refused: {res.message}")

@@ -1,9 +1,11 @@
 """Mock-bus integration: real rokad_driver + rokad_sim nodes on a python-can virtual bus.
 
 Both nodes run in this process (the virtual interface is in-process), with their own rclpy
-context on this module's domain id. Watchdogs of both sides are 0.1 s here (this shared
-2-core machine is not real-time); every fault must reach the safe state on both sides within
-two watchdog periods. Latencies are printed, not asserted beyond that bound (see bench/).
+context on this module's domain id. Watchdogs of both sides (and the AssistCommand duration)
+are 0.3 s here: this shared 2-core machine is not real-time and stalled the whole process for
+up to 220 ms at load average 10, which tripped 0.1 s watchdogs in the middle of an assist (the
+benches measure with the 50 ms defaults). Every fault must reach the safe state on both sides
+within two watchdog periods. Latencies are printed, not asserted beyond that bound (bench/).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from rokad_driver.driver_node import RokadDriverNode
 from rokad_driver.harness import MockBench
 
 pytestmark = pytest.mark.ros
-WATCHDOG = 0.1
+WATCHDOG = 0.3
 TORQUE = 20.0
 
 
@@ -43,7 +45,8 @@ def test_arm_assist_gives_commanded_torque(bench: MockBench) -> None:
     assert latency < 1.0
     time.sleep(0.3)
     state, spring, applied, _ = bench.device()
-    assert state == "ASSISTING"
+    host = drv.host
+    assert state == "ASSISTING", (bench.sim.device.last_event, host.safety.last_event)
     assert applied == pytest.approx(TORQUE, abs=0.02)
     assert spring == pytest.approx(TORQUE, rel=0.1)
     # the published state agrees
