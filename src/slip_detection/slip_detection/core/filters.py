@@ -5,8 +5,6 @@ from __future__ import annotations
 import math
 from collections import deque
 
-from scipy.signal import butter
-
 
 class LowPass2:
     """Causal 2nd-order Butterworth low-pass (transposed direct form II), one sample a call.
@@ -21,9 +19,13 @@ class LowPass2:
         self._b = (1.0, 0.0, 0.0)
         self._a = (0.0, 0.0)
         if self.enabled:
-            b, a = butter(2, cutoff_hz / (0.5 * sample_rate_hz))
-            self._b = (float(b[0]), float(b[1]), float(b[2]))
-            self._a = (float(a[1]), float(a[2]))
+            # bilinear transform with pre-warping (what scipy.signal.butter(2, ...) returns;
+            # computed here so the node does not import scipy.signal at start-up)
+            k = math.tan(math.pi * cutoff_hz / sample_rate_hz)
+            norm = 1.0 / (1.0 + math.sqrt(2.0) * k + k * k)
+            b0 = k * k * norm
+            self._b = (b0, 2.0 * b0, b0)
+            self._a = (2.0 * (k * k - 1.0) * norm, (1.0 - math.sqrt(2.0) * k + k * k) * norm)
         self._z1 = 0.0
         self._z2 = 0.0
         self._primed = False
