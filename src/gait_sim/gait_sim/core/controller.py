@@ -107,9 +107,10 @@ class GaitController:
     """Computes joint torques and the PD gains used (for the implicit integrator)."""
 
     def __init__(self, ref: GaitReference, params: GaitParams,
-                 leg_length: float = 0.93) -> None:
+                 leg_length: float = 0.9283, body_mass: float = 75.0) -> None:
         self.ref = ref
         self.leg_length = leg_length
+        self.gain_scale = body_mass * leg_length / (75.0 * 0.9283)
         self.p = params
         self.T = params.stride_time(ref, params.commanded_speed(0.0))
         self.state = ControllerState()
@@ -242,5 +243,9 @@ class GaitController:
             share = loads / loads.sum()
             for s, w in zip(stance, share, strict=True):
                 tau[JOINT_INDEX[s][0]] = w * need - pull_back[s]
-        np.clip(tau, -p.max_torque, p.max_torque, out=tau)
-        return tau, kp, kd
+        # every torque term is linear in the gains: scale them with body mass x leg length
+        # (the gains above are tuned for 75 kg and a 0.93 m leg)
+        g = self.gain_scale
+        tau *= g
+        np.clip(tau, -p.max_torque * g, p.max_torque * g, out=tau)
+        return tau, kp * g, kd * g

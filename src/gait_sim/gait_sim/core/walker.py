@@ -37,7 +37,7 @@ class Walker:
         self.biped = PlanarBiped(subject)
         self.sole = sole
         self.ref = ref or GaitReference.load()
-        self.controller = GaitController(self.ref, gait, subject.leg_length)
+        self.controller = GaitController(self.ref, gait, subject.leg_length, subject.mass)
         n = sole.local.shape[0]
         self.integrator = Integrator(self.biped, sole, floor,
                                      PointContact(2 * n, contact or ContactParams()), dt)
@@ -98,9 +98,10 @@ class Walker:
             return None
         v_cmd = g.commanded_speed(self.t)
         self.x_ref += v_cmd * self.integrator.dt
-        fx = g.harness_k * (self.x_ref - q[0]) + g.harness_c * (v_cmd - v[0])
+        m = self.biped.total_mass / 75.0     # guide tuned for 75 kg, scaled with body mass
+        fx = m * (g.harness_k * (self.x_ref - q[0]) + g.harness_c * (v_cmd - v[0]))
         q_ext = np.zeros(NDOF)
-        q_ext[0] = float(np.clip(fx, -g.harness_max_force, g.harness_max_force))
+        q_ext[0] = float(np.clip(fx, -g.harness_max_force * m, g.harness_max_force * m))
         self.harness_force = q_ext[0]
         return q_ext
 
