@@ -29,7 +29,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from slip_bringup.core.alignment import AlignedFrame, AlignmentTiming
 from slip_bringup.ingest_node import AlignedIngestNode, IngestConfigError, float_descriptor
-from slip_bringup.node_utils import STATE_QOS, ns_to_stamp, stamp_to_ns
+from slip_bringup.node_utils import STATE_QOS, make_executor, ns_to_stamp, stamp_to_ns
 
 from shoe_contact.core.shoe_alignment import (
     SHOE_INPUTS,
@@ -139,7 +139,9 @@ def main(args: list[str] | None = None) -> None:
     node = None
     try:
         node = ShoeIngest()
-        rclpy.spin(node)
+        executor = make_executor()
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (IngestConfigError, ShoeGeometryError) as err:
