@@ -4,7 +4,7 @@ Normal walking at 1.2 m/s (joint angles against the Fukuchi et al. 2018 referenc
 GRF and required COF over the stance) and a μ = 0.05 slip (x_s, ẋ_s, friction ratio, the
 hip-heel angle's acceleration of ch. 5 compared with the normal step, heel IMU signals).
 
-Run: python bench/bench_gait_sim_plots.py [--out docs]
+Run: python bench/bench_gait_sim_plots.py [--out docs]   (default results/gait_sim, git-ignored)
 """
 
 from __future__ import annotations
@@ -65,7 +65,8 @@ def record(cfg: TrialConfig) -> dict[str, Any]:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--out", default="docs")
+    ap.add_argument("--out", default="results/gait_sim",
+                    help="output directory (docs to refresh the committed report)")
     a = ap.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
