@@ -156,6 +156,18 @@ def run(mode: str, bag: Path, seconds: float, rate: float = 1000.0) -> dict[str,
 
     for side in ("left", "right"):
         client.create_subscription(SlipState, f"/{side}/slip_state", on_slip, qos, raw=True)
+    steps = [0]  # control steps the balance_controller reports in /diagnostics ("steps")
+
+    def on_diag(arr: Any) -> None:
+        for st in arr.status:
+            if "balance" in st.name:
+                for kv in st.values:
+                    if kv.key == "steps" and kv.value.isdigit():
+                        steps[0] = max(steps[0], int(kv.value))
+
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    client.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
     nodes.append(client)
     ex = MultiThreadedExecutor(num_threads=6, context=ctx)
     for nd in nodes:
@@ -169,9 +181,9 @@ def run(mode: str, bag: Path, seconds: float, rate: float = 1000.0) -> dict[str,
     assert host is not None, "driver did not configure"
     original = host.set_target
 
-    def set_target(raw: Any, now: float) -> tuple[bool, str]:
+    def set_target(raw: Any, *args: Any, **kwargs: Any) -> Any:
         accepted.append((raw.stamp, time.time()))
-        return original(raw, now)
+        return original(raw, *args, **kwargs)
 
     host.set_target = set_target  # type: ignore[method-assign]
     frames_t: list[float] = []
@@ -250,6 +262,7 @@ def run(mode: str, bag: Path, seconds: float, rate: float = 1000.0) -> dict[str,
     to_slip = [t - pub_t[index[round(st * 1e6)]] for st, t in slip_seen
                if index.get(round(st * 1e6), -1) >= warm]
     return {"mode": mode, "sent": n, "commands": len(to_drv), "to_driver": np.array(to_drv),
+            "accepted_total": len(accepted), "balance_steps": steps[0],
             "slip_states": len(to_slip), "to_slip": np.array(to_slip), "rate": rate,
             "to_can": np.array(to_can), "late": late, "load": os.getloadavg()}
 
@@ -265,6 +278,8 @@ def show(r: dict[str, Any]) -> None:
           f"{r['commands']} AssistCommands reached the driver "
           f"({100.0 * r['commands'] / max(r['sent'], 1):.0f} %), {r['late']} publishes >5 ms late;"
           f" load average {la}")
+    print(f"  AssistCommands accepted by the driver in total {r['accepted_total']} vs control "
+          f"steps reported by balance_controller (/diagnostics) {r['balance_steps']}")
     print(f"  LegImu publish -> SlipState at a probe ({r['slip_states']} of {2 * r['sent']}):"
           f" {dist(r['to_slip'])}")
     print(f"  LegImu publish -> driver accepts AssistCommand: {dist(r['to_driver'])}")
