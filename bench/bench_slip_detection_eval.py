@@ -5,9 +5,11 @@ Usage::
     python bench/bench_slip_detection_eval.py [BAG_OR_DIR ...] [--plots DIR]
         [--params-file config/slip_detector.yaml ...] [--slip-distance 0.02]
 
-Without arguments it evaluates ``bags/*.mcap`` (the gait_sim benchmark set). Each bag side
-is replayed through the slip detector core from its raw IMU topics (rotated into the LegImu
-frames with config/imu_ingest.yaml, as imu_ingest does) or from ``/{side}/imu/leg``.
+``--calibrate NORMAL_BAGS`` first derives gamma (envelope rule, or ``--rule seed``) from
+normal-walking bags that are not evaluated. Without arguments it evaluates ``bags/*.mcap``
+(the gait_sim benchmark set). Each bag side is replayed through the slip detector core from
+its raw IMU topics (rotated into the LegImu frames with config/imu_ingest.yaml, as
+imu_ingest does) or from ``/{side}/imu/leg``.
 Ground truth: ``/ground_truth/{side}/gait_event`` heel strikes define the stances;
 ``/ground_truth/{side}/slip`` gives x_s; gait_sim's slip list (bag metadata) gives each slide's
 onset, end and distance. A stance is a slip if a slide starting in it lasts at least
@@ -32,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 from slip_detection.bag_data import LegData, load_leg
+from slip_detection.core.calibration import calibrate, calibrate_envelope
 from slip_detection.core.config import DetectorConfig
 from slip_detection.core.detector import ReplayResult, replay
 from slip_detection.core.gait_events import HEEL_STRIKE
@@ -243,6 +246,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--normal-distance", type=float, default=0.005, help="[m]")
     ap.add_argument("--min-duration", type=float, default=0.03, help="[s] of a slide")
     ap.add_argument("--plots", default=None, help="directory for the figures")
+    ap.add_argument("--calibrate", nargs="+", default=None,
+                    help="normal-walking bags or dirs: derive gamma (and S_s) from them first")
+    ap.add_argument("--rule", choices=["seed", "envelope"], default="envelope",
+                    help="calibration rule for --calibrate")
     ap.add_argument("--quiet", action="store_true", help="pooled figures only")
     args = ap.parse_args(argv)
     params = args.params_file or [str(ROOT / "config/subject.yaml"),
@@ -255,6 +262,26 @@ def main(argv: list[str] | None = None) -> int:
         print("bench_slip_detection_eval: no bags found (generate them with gait_sim)")
         return 0
     values = load_params_files(params)
+    if args.calibrate:
+        cal_paths: list[Path] = []
+        for b in args.calibrate:
+            p = Path(b)
+            cal_paths += sorted(p.rglob("*.mcap")) if p.is_dir() else [p]
+        runs = []
+        for path in cal_paths:
+            for side in ("left", "right"):
+                leg = load_leg(path, side, args.mounting)
+                values["sample_rate_hz"] = sample_rate(leg.data)
+                runs.append(replay(DetectorConfig.from_values(values), leg.data))
+        cfg0 = DetectorConfig.from_values(values)
+        if args.rule == "seed":
+            cal = calibrate(runs)
+        else:
+            cal = calibrate_envelope(runs, cfg0.indicator.slip_threshold, cfg0.indicator.beta)
+        values["indicator.gamma_deg_s2"] = cal.gamma_deg_s2
+        values["indicator.slip_threshold"] = cal.slip_threshold
+        print(f"calibrated ({args.rule} rule) on {len(cal_paths)} bags, {cal.n_stances} stances: "
+              f"gamma = {cal.gamma_deg_s2:.1f} deg/s^2, S_s = {cal.slip_threshold:.3f} m/s^2")
     tot = Totals()
     for path in paths:
         per_bag = Totals()
