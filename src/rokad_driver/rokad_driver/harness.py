@@ -55,9 +55,12 @@ class MockBench:
         """
         self.context = context
         self.watchdog = watchdog
-        dp = {"status_timeout": watchdog, "command_timeout": watchdog, **(driver_params or {})}
+        heartbeat = max(0.3, 2.0 * watchdog)
+        dp = {"status_timeout": watchdog, "command_timeout": watchdog,
+              "heartbeat_timeout": heartbeat, **(driver_params or {})}
         # the wearer co-contracts: 200 N m/rad about 30 deg, 5 N m s/rad (settles in ~0.2 s)
-        sp = {"command_timeout": watchdog, "wearer_stiffness": 200.0, "knee_damping": 5.0,
+        sp = {"command_timeout": watchdog, "heartbeat_timeout": heartbeat,
+              "wearer_stiffness": 200.0, "knee_damping": 5.0,
               "initial_knee_angle_deg": 30.0, **(sim_params or {})}
         self.driver: RokadDriverNode
         self.sim: RokadSimNode

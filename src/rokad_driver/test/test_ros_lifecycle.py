@@ -59,8 +59,10 @@ def test_manual_lifecycle_through_services(ros_context: Any) -> None:
         res = call(client, ChangeState, "/rokad_driver/change_state",
                    ChangeState.Request(transition=Transition(id=Transition.TRANSITION_ACTIVATE)))
         assert res.success
-        time.sleep(0.2)
-        assert len(drv.loop_times) > 20
+        end = time.monotonic() + 3.0
+        while len(drv.loop_times) <= 20 and time.monotonic() < end:
+            time.sleep(0.01)
+        assert len(drv.loop_times) > 20  # active: the command loop runs
         # bus parameters are frozen while active, bad values always refused
         assert not drv.set_parameters([Parameter("channel", value="other")])[0].successful
         assert not drv.set_parameters([Parameter("status_timeout", value=-1.0)])[0].successful
