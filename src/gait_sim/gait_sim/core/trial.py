@@ -269,6 +269,7 @@ class Trial:
         harness_sq = 0.0
         leg = cfg.subject.leg_length
         sole_x, sole_z = self.sole.shoe_x, self.sole.shoe_z
+        zeros_n = np.zeros(n)
         for k in range(n_steps):
             step = w.step()
             t = step.t + cfg.dt      # state after the step
@@ -281,13 +282,19 @@ class Trial:
             shoe_forces = {}
             for i, side in enumerate(SIDES):
                 sl = slice(i * n, (i + 1) * n)
+                heel_z = float(res.sole.pos[i * n, 1])
+                foot_truth = self.truth.feet[side]
+                if not foot_truth.in_contact and not res.contact.in_contact[sl].any():
+                    # swing: nothing touches, nothing to integrate (fast path)
+                    shoe_forces[side] = (zeros_n, zeros_n)
+                    foot_truth.y_s = heel_z
+                    continue
                 th_f = float(res.q[2 + FOOT[side]])
                 cf, sf = math.cos(th_f), math.sin(th_f)
                 F = res.applied[sl]
                 fx_shoe = F[:, 0] * cf - F[:, 1] * sf
                 fz_shoe = F[:, 0] * sf + F[:, 1] * cf
                 shoe_forces[side] = (fx_shoe, fz_shoe)
-                heel_z = float(res.sole.pos[sl][0, 1])
                 loaded = fz_shoe > 1.0
                 idx = int(np.argmax(fz_shoe)) if loaded.any() else 0
                 mu_s = float(res.contact.mu_static[sl][idx])
