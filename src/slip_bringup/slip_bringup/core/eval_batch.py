@@ -135,11 +135,10 @@ def _read_truth(path: Path) -> tuple[list[tuple[float, str, int]], list[Any],
     return events, body, contact
 
 
-def assist_timeline(legs: dict[str, tuple[float, Any]],
+def assist_commands(legs: dict[str, tuple[float, Any]],
                     contact: dict[str, list[tuple[float, bool, float, float]]],
-                    device_side: str
-                    ) -> tuple[list[float], list[float], list[float], list[dict[str, Any]]]:
-    """Knee spring torque of the simulated ROKAD driven by the recovery core.
+                    device_side: str) -> tuple[list[float], list[Any]]:
+    """AssistCommands (as rokad_driver AssistTarget) of the balance recovery core.
 
     Args:
         legs: side -> (t0 [s], slip_detection ReplayResult) (times of the result from t0).
@@ -147,13 +146,11 @@ def assist_timeline(legs: dict[str, tuple[float, Any]],
         device_side: leg wearing the device.
 
     Returns:
-        Link times, spring torque [N m] and commanded (host) torque [N m] of the device, and
-        the safe-state entries (FAULT/ESTOP: time, fault flags, reason) of the host.
+        Command stamps [s] and the AssistTargets, one per control step.
     """
     from balance_control.core.recovery import BalanceRecovery  # type: ignore[import-untyped,unused-ignore]
     from balance_control.params import build_recovery_config, default_values  # type: ignore[import-untyped,unused-ignore]
     from rokad_driver.core.control import AssistTarget  # type: ignore[import-untyped,unused-ignore]
-    from rokad_driver.core.link import SimulatedLink  # type: ignore[import-untyped,unused-ignore]
 
     cfg = replace(build_recovery_config(default_values()), device_side=device_side)
     rec = BalanceRecovery(cfg)
@@ -208,12 +205,31 @@ def assist_timeline(legs: dict[str, tuple[float, Any]],
             targets.append(AssistTarget(stamp, int(a.mode), a.knee_angle_target,
                                         a.knee_velocity_target, a.stiffness, a.damping,
                                         a.feedforward_torque, a.torque_limit, a.duration))
+    return stamps, targets
+
+
+def device_run(stamps: list[float], targets: list[Any], start: float, end: float,
+               device_side: str) -> tuple[list[float], list[float], list[float],
+                                         list[dict[str, Any]]]:
+    """Run the commands through a freshly booted and armed simulated ROKAD over [start, end].
+
+    The host gets, every 2 ms command period, the newest command stamped at or before the
+    link time (what the driver would hold); host and device then run their safety layers
+    and the device its series-elastic physics.
+
+    Returns:
+        Link times, spring torque [N m], host commanded torque [N m], and the safe-state
+        entries (FAULT/ESTOP: time, fault flags, reason) of the host.
+    """
+    from rokad_driver.core.link import SimulatedLink  # type: ignore[import-untyped,unused-ignore]
+
     link = SimulatedLink()
+    link.t = start
     link.run(0.05)
     if not link.host.arm(link.t, "slip_eval batch").success:
         raise BatchError("the simulated ROKAD refused to arm")
 
-    def target(t: float) -> AssistTarget | None:
+    def target(t: float) -> Any:
         k = bisect.bisect_right(stamps, t) - 1
         return targets[k] if k >= 0 else None
 
@@ -222,7 +238,6 @@ def assist_timeline(legs: dict[str, tuple[float, Any]],
     spring: list[float] = []
     commanded: list[float] = []
     faults: list[dict[str, Any]] = []
-    end = stamps[-1] if stamps else 0.0
     was_safe = False
     while link.t < end:
         link.cycle()
@@ -236,6 +251,17 @@ def assist_timeline(legs: dict[str, tuple[float, Any]],
                            "reason": str(snap.last_event)})
         was_safe = safe
     return tt, spring, commanded, faults
+
+
+def first_torque(tt: list[float], spring: list[float], commanded: list[float], onset: float,
+                 window: float = 0.6) -> tuple[float | None, float, float]:
+    """First |spring torque| > TORQUE_ON in [onset, onset + window], peak spring/commanded."""
+    ta, sa, ca = np.array(tt), np.abs(np.array(spring)), np.abs(np.array(commanded))
+    m = (ta >= onset) & (ta <= onset + window)
+    idx = np.flatnonzero(m & (sa > TORQUE_ON))
+    first = float(ta[idx[0]]) if len(idx) else None
+    return first, (float(sa[m].max()) if m.any() else 0.0), (float(ca[m].max()) if m.any()
+                                                              else 0.0)
 
 
 # ------------------------------------------------------------------------------ per bag
@@ -302,26 +328,37 @@ def evaluate_bag(path_s: str, opts: BatchOptions) -> dict[str, Any]:
         if not legs:
             break
         try:
-            tt, spring, commanded, faults = assist_timeline(legs, contact, dev)
+            stamps, targets = assist_commands(legs, contact, dev)
+            # as deployed: one device over the whole trial (a latched fault stays latched)
+            tt, spring, commanded, faults = device_run(
+                stamps, targets, 0.0, stamps[-1] if stamps else 0.0, dev)
         except Exception as err:  # the model failing on one bag must not stop the batch
             out["errors"].append(f"assist model ({dev}): {err!r}")
             continue
         out["device_faults"] = out.get("device_faults", []) + faults
-        ta, sa = np.array(tt), np.abs(np.array(spring))
         for s in slips:
             if s["side"] != dev:
                 continue
-            m = (ta >= s["onset"]) & (ta <= s["onset"] + 0.6)
-            idx = np.flatnonzero(m & (sa > TORQUE_ON))
-            # a missed slip gets no assist of its own (torque in its window is another episode's)
-            first = float(ta[idx[0]]) if len(idx) and s["detection"] is not None else None
+            # a missed slip gets no assist of its own (torque in its window is another
+            # episode's); a detected one is also run on a fresh, armed device from 0.5 s
+            # before its onset, so an earlier episode's latched fault does not hide it
+            first, peak, peak_cmd = first_torque(tt, spring, commanded, s["onset"])
+            fresh: float | None = None
+            fresh_peak = 0.0
+            if s["detection"] is not None:
+                ft, fs, fc, _ = device_run(stamps, targets, s["onset"] - 0.5,
+                                           s["onset"] + 0.6, dev)
+                fresh, fresh_peak, _ = first_torque(ft, fs, fc, s["onset"])
+            else:
+                first = None
             out["assist"].append({
                 "side": dev, "onset": s["onset"], "detection": s["detection"],
-                "first_torque": first,
-                "onset_to_torque": first - s["onset"] if first is not None else None,
-                "peak_torque": float(np.max(sa[m])) if m.any() else 0.0,
-                "peak_commanded": float(np.max(np.abs(np.array(commanded))[m])) if m.any()
-                else 0.0})
+                "first_torque": fresh,
+                "onset_to_torque": fresh - s["onset"] if fresh is not None else None,
+                "peak_torque": fresh_peak,
+                "deployed_first_torque": first,
+                "deployed_onset_to_torque": first - s["onset"] if first is not None else None,
+                "deployed_peak_torque": peak, "deployed_peak_commanded": peak_cmd})
     out["seconds"] = time.perf_counter() - t_start
     return out
 
@@ -369,6 +406,10 @@ def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
             "predicted_mean": float(np.mean([e["predicted"] for e in eps])) if eps else None,
         },
         "onset_to_knee_torque": distribution([a["onset_to_torque"] for a in assist]),
+        "onset_to_knee_torque_deployed": distribution([a.get("deployed_onset_to_torque")
+                                                       for a in assist]),
+        "assist_deployed_without_torque": sum(1 for a in assist
+                                              if a.get("deployed_first_torque") is None),
         "assist_slips": len(assist),
         "assist_without_torque": sum(1 for a in assist if a["first_torque"] is None),
         "assist_detected_without_torque": sum(1 for a in assist if a["first_torque"] is None
@@ -410,10 +451,13 @@ def summary_lines(agg: dict[str, Any]) -> list[str]:
             f"n={sd['n']} actual mean {sd['actual_mean']:.3f} s, predicted mean "
             f"{sd['predicted_mean']:.3f} s, error median {sd['error']['median']:+.3f} s, "
             f"max {sd['error']['max']:+.3f} s"),
-        "slip onset to knee torque > 1 N m (simulated ROKAD): "
+        "slip onset to knee torque > 1 N m (simulated ROKAD, fresh armed device per slip): "
         + _ms(agg["onset_to_knee_torque"])
         + f"; {agg['assist_without_torque']} of {agg['assist_slips']} slips without torque "
         f"({agg['assist_detected_without_torque']} of them detected)",
+        "  same, one device over the whole trial (latched faults stay): "
+        + _ms(agg["onset_to_knee_torque_deployed"])
+        + f"; {agg['assist_deployed_without_torque']} slips without torque",
         f"simulated ROKAD safe-state entries in the assist model: {len(agg['device_faults'])}"
         + "".join(f"\n  {f}" for f in agg["device_faults"][:10]),
     ]
