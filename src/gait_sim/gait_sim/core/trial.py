@@ -272,7 +272,7 @@ class Trial:
         zeros_n = np.zeros(n)
         for k in range(n_steps):
             step = w.step()
-            t = step.t + cfg.dt      # state after the step
+            t = step.t   # start of the step: its state, its forces, its acceleration
             res = step.result
             q, v = w.integrator.q, w.integrator.v
             harness_sq += w.harness_force**2
@@ -307,7 +307,7 @@ class Trial:
             phase = self.truth.update_phase(t, float(q[1]), float(q[2 + HAT]), leg)
             if all(self.truth.feet[s].in_contact for s in SIDES):
                 ds_count += 1
-            if (k + 1) % every == 0:
+            if k % every == 0:
                 yield self._frame(t, res, q, v, events, phase, period, shoe_forces)
                 events = []
             if self.truth.fallen_at >= 0.0 and t - self.truth.fallen_at >= cfg.stop_after_fall:
@@ -319,7 +319,7 @@ class Trial:
             if first_slip >= 0.0 and t - first_slip >= cfg.post_slip_duration:
                 break
         s = self.summary
-        s.duration = t
+        s.duration = t + cfg.dt
         s.fell = self.truth.fallen_at >= 0.0
         s.fall_time = self.truth.fallen_at
         s.slips = list(self.truth.slip_log)
