@@ -60,6 +60,7 @@ class GaitParams:
     d_ref: float = 0.0                 # [m] nominal COM-ahead-of-ankle at mid-swing
     heel_strike_load: float = 30.0     # [N] normal load that marks a heel strike
     min_swing_fraction: float = 0.4   # [-] of the stride before a new heel strike counts
+    toe_off_phase: float = 0.0         # [-] trailing-leg toe-off phase (<= 0: the reference's)
     reaction_delay: float = 0.2        # [s] slip onset to reaction (ch. 6.7)
     reaction_gain: float = 1.0         # [-] 0 disables the slip reaction
     max_torque: float = 300.0          # [N m] joint torque saturation
@@ -111,6 +112,8 @@ class GaitController:
         self.ref = ref
         self.leg_length = leg_length
         self.gain_scale = body_mass * leg_length / (75.0 * 0.9283)
+        self.toe_off_phase = (ref.stance_fraction if params.toe_off_phase <= 0.0
+                              else params.toe_off_phase)
         self.p = params
         self.T = params.stride_time(ref, params.commanded_speed(0.0))
         self.state = ControllerState()
@@ -130,7 +133,7 @@ class GaitController:
         for side in SIDES:
             phi = self.phase(side, t)
             if (not st.swing[side] and side != st.lead
-                    and phi >= self.ref.stance_fraction and normal_load[side] < 200.0):
+                    and phi >= self.toe_off_phase and normal_load[side] < 200.0):
                 st.swing[side] = True
                 events.append((side, "toe_off"))
             compensatory = bool(st.reacting) and st.reacting != side
