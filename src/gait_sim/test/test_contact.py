@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 from gait_sim.core.contact import ContactParams, Floor, FloorPatch, PointContact
 from gait_sim.core.errors import ConfigError
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 G = 9.81
 
@@ -83,3 +85,25 @@ def test_floor_patches_and_validation():
         Floor(0.5, 0.7)
     with pytest.raises(ConfigError):
         Floor(1.0, 0.5, [FloorPatch(2.0, 1.0, 0.1, 0.05)])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(-0.02, 0.005), st.floats(-2.0, 2.0),
+                          st.floats(-1.0, 1.0)), min_size=1, max_size=30),
+       st.floats(0.05, 1.2), st.floats(0.2, 1.0))
+def test_friction_never_exceeds_the_coulomb_limit(steps, mu_s, ratio):
+    # whatever the motion, |F_t| <= μ_s F_n, F_n >= 0, and a sliding point carries μ(v) F_n
+    mu_d = mu_s * ratio
+    contact = PointContact(1, ContactParams())
+    floor = Floor(mu_s, mu_d)
+    x = 0.0
+    for z, vx, vz in steps:
+        x += vx * 1e-3
+        cf = contact.evaluate(np.array([[x, z]]), np.array([[vx, vz]]), floor)
+        fn, ft = cf.force[0, 1], cf.force[0, 0]
+        assert fn >= 0.0
+        assert abs(ft) <= mu_s * fn + 1e-9
+        if z >= 0.0:
+            assert fn == 0.0 and ft == 0.0
+        if cf.sliding[0]:
+            assert abs(ft) >= mu_d * fn - 1e-9
