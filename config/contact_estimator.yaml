@@ -30,6 +30,7 @@
     lugre_sigma2_total: 1.0        # [N s/m]
     lugre_v_s: 0.002               # [m/s]
     lugre_h_max: 0.002             # [s]
+    lugre_scheme: split            # split (real time) or exponential (accurate, ~10x the cost)
     lugre_max_steps: 10            # per frame (real-time budget; steps never shorter than dt/10)
     publish_image: true
     image_scale: 8

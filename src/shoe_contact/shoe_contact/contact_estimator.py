@@ -99,6 +99,7 @@ _INT_PARAMS: dict[str, tuple[str, str, int, int]] = {
 }
 _STR_PARAMS: dict[str, tuple[str, str]] = {
     "model": ("model", "quasi_static (Algorithm 1) or lugre (Algorithm 2)"),
+    "lugre_scheme": ("lugre_scheme", "LuGre integrator: split (fast) or exponential"),
     "peak_mode": ("normal_load.peak_mode",
                   "sensor_cop (each log-normal term at its sensor's COP) or seed (common peak)"),
 }

@@ -121,3 +121,49 @@ def test_double_peak_detector() -> None:
     x = np.linspace(-1, 1, 11)
     assert is_double_peak(x, 1 - (np.abs(x) - 0.6) ** 2)
     assert not is_double_peak(x, 1 - x**2)
+
+
+def _explicit_reference(net: LugreNetwork, duration: float, dt: float, sd: np.ndarray):
+    """Forward integration with a tiny step (exact bristle update), independent of step()."""
+    p = net.p
+    k = net.K.toarray()
+    n = net.n
+    u, v, z = np.zeros(2 * n), np.zeros(2 * n), np.zeros(2 * n)
+    s = np.zeros(2)
+    fz = np.repeat(net.f_z, 2)
+    out = []
+    for _ in range(round(duration / dt)):
+        speed = np.repeat(np.hypot(v[0::2], v[1::2]), 2)
+        g = p.mu_c + (p.mu_s - p.mu_c) * np.exp(-((speed / p.v_s) ** p.alpha))
+        c = p.sigma0 * speed / (g * fz)
+        f = p.sigma0 * z + p.sigma1 * (v - c * z) + p.sigma2 * v
+        v = v + dt * (-p.k_b * (u - np.tile(s, n)) - k @ u - f) / p.mass
+        u = u + dt * v
+        a = np.exp(-c * dt)
+        z = a * z + np.where(c * dt > 1e-12, (1 - a) / np.maximum(c, 1e-300), dt) * v
+        s = s + dt * sd
+        out.append(f[0::2].sum())
+    return np.array(out)
+
+
+def test_exponential_scheme_matches_a_fine_explicit_reference() -> None:
+    # 4-beam patch loaded through stick into sliding: friction history within a few per cent
+    from shoe_contact.core.geometry import BeamGrid, spring_stiffness
+    g = BeamGrid.over_disc(0.002, 0.002)
+    act = np.flatnonzero(g.inside)
+    loc = -np.ones(g.rows * g.cols, dtype=np.int64)
+    loc[act] = np.arange(act.size)
+    i, j, e = g.neighbour_edges(g.inside)
+    k = spring_stiffness(act.size, loc[i], loc[j], e, 4.4e3)
+    p = LugreParams.from_totals(act.size, 9e-5, 7.38e3, 1e5, 0.04, 0.76, 0.57, 0.002, 2.0, 4.4e3)
+    fz = np.array([2.0, 1.0, 1.5, 0.5])[: act.size]
+    sd = np.array([0.02, 0.0])
+    ref = _explicit_reference(LugreNetwork(k, p, fz), 0.04, 4e-6, sd)
+    net = LugreNetwork(k, p, fz, h_max=2e-4, fast_step_factor=0.1)
+    got = []
+    for _ in range(40):
+        net.advance(1e-3, sd)
+        got.append(net.total_friction[0])
+    ref_ms = ref[249::250]
+    assert ref_ms.max() > 0.9 * 0.57 * fz.sum()  # the patch reached sliding
+    assert np.max(np.abs(np.array(got) - ref_ms)) < 0.05 * np.max(np.abs(ref_ms))

@@ -69,6 +69,7 @@ class EstimatorConfig:
     lugre_density: float = 1040.0  # [kg/m^3]
     lugre_h_max: float = 2e-3  # [s]
     lugre_max_steps: int = 10  # per frame: the real-time budget of the LuGre mode
+    lugre_scheme: str = "split"  # "split" (fast) or "exponential" (accurate, ~10x the cost)
 
     def validate(self) -> str | None:
         """Return an error message, or None when valid."""
@@ -89,6 +90,8 @@ class EstimatorConfig:
         for name, val, lo, hi in checks:
             if not (np.isfinite(val) and lo <= val <= hi):
                 return f"{name} must be in [{lo}, {hi}], got {val}"
+        if self.lugre_scheme not in ("split", "exponential"):
+            return f"lugre_scheme must be 'split' or 'exponential', got {self.lugre_scheme!r}"
         if not 1 <= self.lugre_max_steps <= 100000:
             return f"lugre_max_steps must be in [1, 100000], got {self.lugre_max_steps}"
         if not 1 <= self.dead_cell_frames <= 100000:
@@ -350,7 +353,8 @@ class ContactEstimator:
                 cfg.lugre_sigma0_total, cfg.lugre_sigma2_total, mu_s, cfg.lugre_mu_c_ratio * mu_s,
                 cfg.lugre_v_s, cfg.lugre_alpha, k_e)
             self._lugre = LugreNetwork(spring_stiffness(loaded.size, i, j, e, k_e), params,
-                                       np.maximum(f_z, 0.0) + 1e-9, h_max=cfg.lugre_h_max)
+                                       np.maximum(f_z, 0.0) + 1e-9, h_max=cfg.lugre_h_max,
+                                       scheme=cfg.lugre_scheme)
             dt = 0.0
         net = self._lugre
         net.set_normal_load(np.maximum(f_z, 0.0))

@@ -13,8 +13,7 @@ Values left open by the garbled Table 3.2, and what is chosen here:
   swapped reading (v_s = 0.04 m/s, twenty times the sliding speed) gives no stick-slip at all
   in the model (steady sliding at μ_S F_z), so it cannot be what produced Fig. 3.5;
 * E (Table 3.1 "2e5" under E[MPa]): 2e5 MPa would be steel; VytaFlex 60 (Shore 60A) has a
-  Young's modulus of about 2 MPa, so E = 2e6 Pa (k_e = E h = 4.4e4 N/m) is used. (Read as
-  2e5 Pa the network is so soft that, integrated accurately, it only shows ~1.5 N ripples.)
+  Young's modulus of about 2 MPa, so E = 2e6 Pa (k_e = E h = 4.4e4 N/m) is used.
 * m: the beam mass concentrated at its tip, ρ a^2 h with ρ = 1.04 g/cm^3 (9.2e-5 kg).
 """
 
@@ -51,10 +50,9 @@ class FingertipSetup:
     sigma2_total: float = 0.04
     v_s: float = 0.002
     alpha: float = 2.0
-    #: steps of the reference runs: the stick-slip amplitude changes by < 5 % when both are
-    #: halved; coarser sticking steps (1e-3 s) damp the creep and distort the cycles
-    h_max: float = 5e-5
-    fast_step_factor: float = 0.3
+    #: steps (exponential scheme): halving either changes the cycles by a few per cent
+    h_max: float = 1e-3
+    fast_step_factor: float = 0.15
     fast_velocity: float = 4e-4  # [m/s] 0.2 v_s
 
     def grid(self) -> BeamGrid:

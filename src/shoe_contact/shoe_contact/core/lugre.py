@@ -132,6 +132,7 @@ class LugreNetwork:
         h_max: float = 1e-3,
         fast_step_factor: float = 0.1,
         fast_velocity: float | None = None,
+        scheme: str = "exponential",
     ) -> None:
         """Create the network at rest.
 
@@ -143,6 +144,9 @@ class LugreNetwork:
             fast_step_factor: ζ of h_fast = 2 ζ / ω_max while beams slide.
             fast_velocity: [m/s] tip sliding speed above which a loaded beam counts as
                 sliding (default 0.2 v_s, well inside the Stribeck drop).
+            scheme: "exponential" (``step_exponential``: exact bristle response, converged
+                at 1 ms sticking steps, a few CG iterations per step) or "split" (``step``:
+                two mat-vecs per step, first order in c h; for real-time estimation).
         """
         err = params.validate()
         if err:
@@ -181,6 +185,7 @@ class LugreNetwork:
         else:
             lam_max = float(spla.eigsh(self.K, k=1, which="LA", return_eigenvectors=False)[0])
             self._lu: dict[float, spla.SuperLU] = {}
+        self._lu_shift: dict[tuple[float, float], spla.SuperLU] = {}
         p = params
         self.omega_max = float(np.sqrt((p.k_b + p.sigma0 + lam_max) / p.mass))
         self.h_max = h_max
@@ -190,6 +195,9 @@ class LugreNetwork:
         #: 0.5 = trapezoidal with Strang splitting)
         self.theta_fast = 1.0
         self.theta_stick = 1.0
+        if scheme not in ("exponential", "split"):
+            raise ModelParameterError(f"scheme must be 'exponential' or 'split', got {scheme!r}")
+        self.scheme = scheme
 
     def set_normal_load(self, f_z: FloatArray) -> None:
         """Update the per-beam normal load (floored at a tiny positive value)."""
@@ -270,13 +278,93 @@ class LugreNetwork:
         self.impulse += h * self.friction
         self.time += h
 
+    def step_exponential(self, h: float, s_dot: FloatArray) -> None:
+        """Linearly implicit step with the exact bristle response (exponential Euler).
+
+        With c_i frozen over the step and the end velocity v', (3.7a) integrates exactly to
+        z' = a z + φ v' (a = e^{-c h}, φ = (1 - a)/c), so f' = (σ0 - σ1 c) a z
+        + (σ0 φ + σ1 a + σ2) v'. Backward Euler on (3.1) then gives
+        [diag(D_i) + h^2 K] v' = m v - h (k_b (u - s') + K u + (σ0 - σ1 c) a z) with
+        D_i = m + h^2 k_b + h (σ0 φ_i + σ1 a_i + σ2) > 0: symmetric positive definite, solved
+        by conjugate gradients preconditioned with the eigen-solve of the c = 0 matrix.
+        """
+        p = self.p
+        sd = np.asarray(s_dot, dtype=float)
+        c = self._s0_over_fz * self._speed / self._g
+        ch = c * h
+        a = np.exp(-ch)
+        phi = np.where(ch > 1e-8, (1.0 - a) / np.maximum(c, 1e-300), h * (1.0 - 0.5 * ch))
+        u, v, z = self.u, self.v, self.z
+        s_new = self.s + h * sd
+        kbu = self._k_apply(u, self._kb_op)
+        coef_z = ((p.sigma0 - p.sigma1 * c) * a)[:, None]
+        rhs = (p.mass * v - h * (kbu - p.k_b * s_new + coef_z * z)).ravel()
+        d = np.repeat(p.mass + h * h * p.k_b + h * (p.sigma0 * phi + p.sigma1 * a + p.sigma2), 2)
+        v_new = self._cg(d, h, rhs, v.ravel()).reshape(-1, 2)
+        self.u = u + h * v_new
+        self.z = a[:, None] * z + phi[:, None] * v_new
+        self.v = v_new
+        self.s = s_new
+        self.update_speed()
+        self._bound_bristles()
+        self.friction_prev = self.friction
+        self.friction = self._friction()
+        self.impulse += h * self.friction
+        self.time += h
+
+    def _cg(self, d: FloatArray, h: float, rhs: FloatArray, x0: FloatArray) -> FloatArray:
+        """Solve (diag(d) + h^2 K) x = rhs, preconditioned by (max(d) I + h^2 K)^-1."""
+        hh = h * h
+        d0 = float(np.max(d))
+
+        def apply(w: FloatArray) -> FloatArray:
+            out: FloatArray = d * w + hh * (self._k_op @ w)
+            return out
+
+        def precond(r: FloatArray) -> FloatArray:
+            if self._dense:
+                out: FloatArray = self._q @ ((self._q.T @ r) / (d0 + hh * self._lam))
+                return out
+            return self._solve_shifted(r, d0, h)
+
+        x = x0.copy()
+        r = rhs - apply(x)
+        zr = precond(r)
+        pdir = zr.copy()
+        rz = float(r @ zr)
+        tol = 1e-10 * (float(np.linalg.norm(rhs)) + 1e-300)
+        for _ in range(50):
+            if float(np.linalg.norm(r)) <= tol:
+                break
+            ap = apply(pdir)
+            alpha = rz / float(pdir @ ap)
+            x += alpha * pdir
+            r -= alpha * ap
+            zr = precond(r)
+            rz_new = float(r @ zr)
+            pdir = zr + (rz_new / rz) * pdir
+            rz = rz_new
+        return x
+
+    def _solve_shifted(self, r: FloatArray, d0: float, h: float) -> FloatArray:
+        key = (round(d0, 15), round(h, 12))
+        lu = self._lu_shift.get(key)
+        if lu is None:
+            a = (sp.identity(2 * self.n, format="csc") * d0 + (h * h) * self.K).tocsc()
+            lu = spla.splu(a)
+            if len(self._lu_shift) > 8:
+                self._lu_shift.clear()
+            self._lu_shift[key] = lu
+        out: FloatArray = lu.solve(r)
+        return out
+
     def _bound_bristles(self) -> None:
-        """Keep |z| <= g(|v|) f_z / σ0, the bound the exact LuGre flow never leaves.
+        """Keep |z| <= μ_S f_z / σ0, a bound the exact LuGre flow never leaves.
 
         The splitting freezes c over a step; where c h >> 1 (lightly loaded beams sliding)
-        that would let z overshoot its steady value and the friction exceed g f_z.
+        that would let z overshoot and the friction exceed μ_S f_z.
         """
-        z_max = self._g * self._fz_over_s0
+        z_max = self.p.mu_s * self._fz_over_s0
         mag = np.hypot(self.z[:, 0], self.z[:, 1])
         over = mag > z_max
         if over.any():
@@ -310,9 +398,11 @@ class LugreNetwork:
         steps = 0
         floor = duration / max_steps if max_steps else 0.0
         while self.time < end - 1e-12:
-            h = max(self.choose_step(), floor)
-            theta = self.theta_fast if h < self.h_max else self.theta_stick
-            self.step(min(h, end - self.time), s_dot, theta)
+            h = min(max(self.choose_step(), floor), end - self.time)
+            if self.scheme == "exponential":
+                self.step_exponential(h, s_dot)
+            else:
+                self.step(h, s_dot, self.theta_fast if h < self.h_max else self.theta_stick)
             steps += 1
         return steps
 
