@@ -54,20 +54,6 @@ SHANK = {"left": SHANK_L, "right": SHANK_R}
 FOOT = {"left": FOOT_L, "right": FOOT_R}
 
 
-def rot(theta: float, local: Array) -> Array:
-    """Rotate link-frame points ``local`` (n, 2) by the pitch θ into world axes."""
-    c, s = np.cos(theta), np.sin(theta)
-    a, b = local[..., 0], local[..., 1]
-    return np.stack((a * c + b * s, -a * s + b * c), axis=-1)
-
-
-def drot(theta: float, local: Array) -> Array:
-    """Derivative of :func:`rot` with respect to θ."""
-    c, s = np.cos(theta), np.sin(theta)
-    a, b = local[..., 0], local[..., 1]
-    return np.stack((-a * s + b * c, -a * c - b * s), axis=-1)
-
-
 def joint_matrix() -> Array:
     """Constant B (6 x 9) with joint angles = B q (order of :data:`JOINT_NAMES`)."""
     B = np.zeros((6, NDOF))
@@ -138,17 +124,6 @@ class PointKinematics:
     jx: Array
     jz: Array
     acc_bias: Array
-
-    def full_jacobians(self) -> tuple[Array, Array]:
-        """Full (n, 9) Jacobians of the x and z coordinates."""
-        n = self.jx.shape[0]
-        jx = np.zeros((n, NDOF))
-        jz = np.zeros((n, NDOF))
-        jx[:, 0] = 1.0
-        jz[:, 1] = 1.0
-        jx[:, 2:] = self.jx
-        jz[:, 2:] = self.jz
-        return jx, jz
 
     def acceleration(self, accel: Array) -> Array:
         """Point accelerations (n, 2) for the generalized acceleration ``accel`` (9,)."""

@@ -74,12 +74,6 @@ def rpy_matrix(roll: float, pitch: float, yaw: float) -> Array:
     return np.asarray(rz @ ry @ rx, dtype=float)
 
 
-def pitch_matrix(theta: float) -> Array:
-    """Segment pitch θ (rotation about the world's left axis Y, top forward positive)."""
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
 @dataclass(frozen=True)
 class ImuNoise:
     """IMU error model (per-sample standard deviations at the output rate)."""

@@ -13,7 +13,7 @@ from gait_sim.core.controller import SIDES, GaitController, GaitParams
 from gait_sim.core.foot import SoleGeometry
 from gait_sim.core.gait_reference import GaitReference
 from gait_sim.core.integrator import Integrator, StepResult
-from gait_sim.core.multibody import FOOT, FOOT_L, HAT, NDOF, SHANK, THIGH, PlanarBiped
+from gait_sim.core.multibody import FOOT, HAT, NDOF, SHANK, THIGH, PlanarBiped
 
 Array = NDArray[np.float64]
 
@@ -127,4 +127,4 @@ class Walker:
         return WalkerStep(t=t, result=res, tau=tau, events=events)
 
 
-__all__ = ["FOOT_L", "SIDES", "Walker", "WalkerStep"]
+__all__ = ["SIDES", "Walker", "WalkerStep"]
