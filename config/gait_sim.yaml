@@ -10,6 +10,7 @@
     floor_mu_dynamic: 0.75
     reaction_delay: 0.2          # [s] slip onset to the compensatory reaction (seed ch. 6.7)
     harness_max_force: 60.0      # [N] saturation of the horizontal hip guide force (0: off)
+    truth_rate: 0.0              # [Hz] ground-truth slip/contact/body rate (0: the sensor rate)
     imu:
       accel_noise: 0.04          # [m/s^2] white noise std per sample
       gyro_noise: 0.004          # [rad/s]

@@ -76,6 +76,8 @@ class FrameWriter:
         self._cells = ([float(x) for x in layout.cell_x], [float(y) for y in layout.cell_y],
                        [float(a) for a in layout.cell_area])
         self._topics: dict[str, str] = {}
+        self._truth_every = (round(cfg.rate / cfg.truth_rate) if cfg.truth_rate else 1)
+        self._count = 0
 
     def _put(self, topic: str, kind: str, data: bytes, log: int) -> None:
         self.sink.write_serialized(topic, TYPES[kind], data, log)
@@ -85,6 +87,8 @@ class FrameWriter:
         t = fr.t + self.t0
         log = to_ns(t)
         put = self._put
+        truth = self._count % self._truth_every == 0
+        self._count += 1
         put("/clock", "clock", cdr.clock(log), log)
         keep = fr.imu.keep
         acc = fr.imu.accel.tolist()
@@ -105,6 +109,8 @@ class FrameWriter:
             put(f"/{side}/shoe/pressure", "pressure",
                 cdr.pressure_array(log, f"{side}_shoe", fr.pressure[side].tolist(),
                                    *self._cells), log)
+            if not truth:
+                continue
             f = fr.feet[side]
             onset = to_ns(f.slip_onset + self.t0) if f.slip_onset >= 0.0 else 0
             put(f"/ground_truth/{side}/slip", "slip",
@@ -119,6 +125,8 @@ class FrameWriter:
             put(f"/ground_truth/{ev.side}/gait_event", "event",
                 cdr.gait_event(to_ns(ev.t + self.t0), ev.side, ev.kind, float(ev.stride_time),
                                0.0), log)
+        if not truth:
+            return
         put("/ground_truth/body", "body",
             cdr.ground_truth_body(log, fr.phase, (float(fr.com[0]), 0.0, float(fr.com[1])),
                                   (float(fr.com_vel[0]), 0.0, float(fr.com_vel[1])),

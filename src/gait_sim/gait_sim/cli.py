@@ -61,6 +61,9 @@ def add_trial_args(p: argparse.ArgumentParser) -> None:
                    help="the patch lies under the heel strike after this toe-off of the side")
     p.add_argument("--reaction-delay", type=float, default=None, help="[s] (ch. 6.7)")
     p.add_argument("--rate", type=float, default=None, help="sensor rate [Hz] (100..1000)")
+    p.add_argument("--truth-rate", type=float, default=None,
+                   help="rate of /ground_truth/{side}/slip, contact and body [Hz] (default: "
+                        "--rate; events are always exact); lower it for smaller 1 kHz bags")
     p.add_argument("--duration", type=float, default=None, help="[s]")
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--subject", default=None, help="subject params file (config/subject.yaml)")
@@ -77,7 +80,7 @@ def config_from_args(a: argparse.Namespace) -> TrialConfig:
     cfg = load_config(a.config or _default_path("gait_sim.yaml"),
                       a.subject or _default_path("subject.yaml"),
                       a.shoe or _default_path("shoe_geometry.yaml"))
-    for key in ("speed", "rate", "duration", "seed", "reaction_delay", "dt"):
+    for key in ("speed", "rate", "duration", "seed", "reaction_delay", "dt", "truth_rate"):
         value = getattr(a, key)
         if value is not None:
             setattr(cfg, key, value)

@@ -91,3 +91,18 @@ def test_trial_bag_round_trip(tmp_path):
     press = list(r.messages(topics=["/left/shoe/pressure"]))[40].msg
     assert len(press.pressure) == 32 and min(press.pressure) >= 0.0
     _ = np
+
+
+def test_truth_rate_thins_ground_truth_only(tmp_path):
+    from gait_sim.bag_output import write_trial
+    from gait_sim.core.trial import TrialConfig
+    from slip_bringup.bag_io import BagReader
+
+    path = tmp_path / "t.mcap"
+    write_trial(TrialConfig(duration=1.0, rate=200.0, truth_rate=50.0, seed=1), path)
+    counts = {t.topic: t.count for t in BagReader(path).topics()}
+    assert counts["/left/imu/heel"] == 200
+    assert counts["/ground_truth/body"] == 50
+    assert counts["/ground_truth/right/slip"] == 50
+    with pytest.raises(Exception, match="truth_rate"):
+        write_trial(TrialConfig(duration=1.0, rate=200.0, truth_rate=70.0), tmp_path / "x.mcap")

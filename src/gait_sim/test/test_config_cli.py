@@ -41,7 +41,7 @@ def _args(**kw):
     base = dict(scenario="normal", speed=None, mu=0.05, mu_static=None, slip_side="left",
                 slip_step=3, patch_length=0.4, reaction_delay=None, rate=None, duration=None,
                 seed=None, subject=None, shoe=None, config=None, no_noise=False,
-                no_harness=False, dt=None)
+                no_harness=False, dt=None, truth_rate=None)
     base.update(kw)
     return argparse.Namespace(**base)
 

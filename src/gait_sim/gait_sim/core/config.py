@@ -14,7 +14,7 @@ from gait_sim.core.sensors import IMU_NAMES, ImuNoise
 from gait_sim.core.trial import SensorNoise, TrialConfig
 
 SCALARS = ("speed", "rate", "duration", "seed", "floor_mu_static", "floor_mu_dynamic",
-           "reaction_delay", "harness_max_force")
+           "reaction_delay", "harness_max_force", "truth_rate")
 
 
 def _params(path: str | Path) -> dict[str, Any]:

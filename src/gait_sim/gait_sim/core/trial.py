@@ -93,6 +93,7 @@ class TrialConfig:
     noisy: bool = True
     stop_after_fall: float = 0.5
     post_slip_duration: float = 2.0   # [s] a slip trial ends this long after the first slip
+    truth_rate: float = 0.0           # [Hz] ground-truth slip/contact/body rate (0: = rate)
     subject: Subject = field(default_factory=Subject)
     subject_name: str = "default"
     shoe: dict[str, Any] = field(default_factory=lambda: dict(DEFAULT_SHOE))
@@ -111,6 +112,10 @@ class TrialConfig:
         steps = 1.0 / (self.rate * self.dt)
         if abs(steps - round(steps)) > 1e-6:
             return f"rate {self.rate} Hz must divide the physics rate {1.0 / self.dt:.0f} Hz"
+        if self.truth_rate:
+            ratio = self.rate / self.truth_rate
+            if self.truth_rate > self.rate or abs(ratio - round(ratio)) > 1e-6:
+                return f"truth_rate {self.truth_rate} Hz must divide rate {self.rate} Hz"
         if self.slip is not None:
             if self.slip.side not in SIDES:
                 return f"slip side {self.slip.side!r} must be left or right"
