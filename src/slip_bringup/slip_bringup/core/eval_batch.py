@@ -34,6 +34,7 @@ import math
 import os
 import sys
 import time
+import warnings
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, replace
@@ -304,7 +305,10 @@ def evaluate_bag(path_s: str, opts: BatchOptions) -> dict[str, Any]:
                 "detection": t0 + s.detection if math.isfinite(s.detection) else None,
                 "xs_rms_100ms": s.xs_rms_100ms if math.isfinite(s.xs_rms_100ms) else None})
             if s.is_slip:
-                m = r.ekf_active > 0.5
+                # this stance's EKF samples only (never interpolate across other stances)
+                # (the EKF of the previous stance may still run, held after a detection)
+                m = ((r.ekf_active > 0.5) & (r.t >= s.hs) & (r.t <= s.hs + 0.4)
+                     & (np.abs(r.heel_strike_stamp - s.hs) < 0.05))
                 xs_err = r.x_s - np.interp(r.t, leg.truth.t, leg.truth.x_s)
                 out["fig56"].append(_profile(r.t[m], xs_err[m], s.hs, 0.4)
                                     if m.sum() > 1 else [])
@@ -482,7 +486,8 @@ def batch_plots(results: list[dict[str, Any]], out: Path) -> dict[str, str]:
         for i, row in enumerate(errs):
             e[i, :len(row)] = row
         tg = np.arange(n) * GRID_DT * 1e3
-        with np.errstate(all="ignore"):
+        with warnings.catch_warnings():  # grid points no slip reaches: NaN, no warning
+            warnings.simplefilter("ignore", RuntimeWarning)
             mu, sd = np.nanmean(e, axis=0) * 1e3, np.nanstd(e, axis=0) * 1e3
         fig, ax = plt.subplots(figsize=(6, 3.5))
         ax.plot(tg, mu, "k-", label="mean")
