@@ -215,6 +215,8 @@ def cmd_batch(a: argparse.Namespace) -> int:
                        a.shoe or _default_path("shoe_geometry.yaml"))
     if a.rate is not None:
         base.rate = a.rate
+    if a.truth_rate is not None:
+        base.truth_rate = a.truth_rate
     jobs = batch_jobs(a, base)
     return _run_jobs(jobs, a.out, a.workers)
 
@@ -241,6 +243,7 @@ def main(argv: list[str] | None = None) -> int:
     pb.add_argument("--seed", type=int, default=0)
     pb.add_argument("--workers", type=int, default=2)
     pb.add_argument("--rate", type=float, default=None)
+    pb.add_argument("--truth-rate", type=float, default=None)
     pb.add_argument("--subject", default=None)
     pb.add_argument("--shoe", default=None)
     pb.add_argument("--config", default=None)
