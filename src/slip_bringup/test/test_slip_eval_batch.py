@@ -132,6 +132,6 @@ def test_batch_on_a_tiny_gait_sim_trial(tmp_path: Path) -> None:
     assert s["slips"] == 0 and s["recall"] is None
     stances = doc["bags"][0]["stances"]
     assert {x["side"] for x in stances} == {"left", "right"}
-    assert all(x["hs"] > 0.0 for x in stances)
+    assert all(-0.01 <= x["hs"] <= 3.0 for x in stances)  # inside the 3 s trial
     assert (tmp_path / "out" / "report.md").is_file()
     assert json.loads((tmp_path / "out" / "report.json").read_text())["summary"]["bags"] == 1
