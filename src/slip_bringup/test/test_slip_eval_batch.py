@@ -71,6 +71,7 @@ def test_pooled_metrics() -> None:
     assert agg["xs_rms_100ms_pooled"] == pytest.approx(math.sqrt((0.003**2 + 0.004**2) / 2))
     sd = agg["slip_duration"]
     assert sd["n"] == 2 and sd["error"]["median"] == pytest.approx(-0.025)
+    assert sd["first_per_bag_error"]["min"] == pytest.approx(-0.10)
     ot = agg["onset_to_knee_torque"]
     assert ot["n"] == 2 and ot["max"] == pytest.approx(0.120)
     assert agg["assist_without_torque"] == 1 and agg["assist_detected_without_torque"] == 0

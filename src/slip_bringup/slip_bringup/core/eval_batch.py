@@ -386,6 +386,9 @@ def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
     false = [s for s in normal if s["detection"] is not None]
     outside = sum(int(r["outside"]) for r in results)
     eps = [e for r in results for e in r["episodes"]]
+    # balance_control's own bench scores only the first episode of a trial (later slips are
+    # usually consequences of the first, e.g. during a fall)
+    first_eps = [r["episodes"][0] for r in results if r["episodes"]]
     assist = [a for r in results for a in r["assist"]]
     xs = [s["xs_rms_100ms"] for s in slips if s["xs_rms_100ms"] is not None]
     return {
@@ -408,6 +411,8 @@ def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
             "error": distribution([e["predicted"] - e["actual"] for e in eps]),
             "actual_mean": float(np.mean([e["actual"] for e in eps])) if eps else None,
             "predicted_mean": float(np.mean([e["predicted"] for e in eps])) if eps else None,
+            "first_per_bag_error": distribution([e["predicted"] - e["actual"]
+                                                 for e in first_eps]),
         },
         "onset_to_knee_torque": distribution([a["onset_to_torque"] for a in assist]),
         "onset_to_knee_torque_deployed": distribution([a.get("deployed_onset_to_torque")
@@ -454,7 +459,11 @@ def summary_lines(agg: dict[str, Any]) -> list[str]:
             "no episode" if not sd["n"] else
             f"n={sd['n']} actual mean {sd['actual_mean']:.3f} s, predicted mean "
             f"{sd['predicted_mean']:.3f} s, error median {sd['error']['median']:+.3f} s, "
-            f"max {sd['error']['max']:+.3f} s"),
+            f"max {sd['error']['max']:+.3f} s; first episode of each bag: n="
+            f"{sd['first_per_bag_error']['n']} error median "
+            f"{sd['first_per_bag_error']['median']:+.3f} s, min "
+            f"{sd['first_per_bag_error']['min']:+.3f} s, max "
+            f"{sd['first_per_bag_error']['max']:+.3f} s"),
         "slip onset to knee torque > 1 N m (simulated ROKAD, fresh armed device per slip): "
         + _ms(agg["onset_to_knee_torque"])
         + f"; {agg['assist_without_torque']} of {agg['assist_slips']} slips without torque "
