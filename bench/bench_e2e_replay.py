@@ -91,6 +91,28 @@ class Probe:
         self.thread = threading.Thread(target=self.ex.spin, daemon=True)
         self.thread.start()
 
+    def arm(self, timeout: float = 120.0) -> str:
+        """Call /rokad/arm until it succeeds (the driver arms once the device is alive)."""
+        from slip_msgs.srv import RokadRequest
+
+        client = self.node.create_client(RokadRequest, "/rokad/arm")
+        deadline = time.monotonic() + timeout
+        answer = "no answer from /rokad/arm"
+        while time.monotonic() < deadline:
+            if not client.wait_for_service(timeout_sec=1.0):
+                continue
+            fut = client.call_async(RokadRequest.Request(reason="bench_e2e_replay"))
+            end = time.monotonic() + 5.0
+            while not fut.done() and time.monotonic() < end:
+                time.sleep(0.05)
+            res = fut.result() if fut.done() else None
+            if res is not None:
+                answer = f"{'ok' if res.success else 'refused'}: {res.message}"
+                if res.success:
+                    break
+            time.sleep(0.5)
+        return answer
+
     def _cb(self, _data: bytes) -> None:
         now = time.monotonic()
         if not self.n:
@@ -104,6 +126,19 @@ class Probe:
         self.ex.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.ctx)
+
+
+def sim_time_graph(graph: Path, folder: Path) -> Path:
+    """A copy of ``graph`` with ``use_sim_time: true`` on every node (params paths kept)."""
+    import yaml
+
+    doc = yaml.safe_load(graph.read_text())
+    for node in doc["nodes"]:
+        node["params"] = [str(graph.parent / p) for p in node.get("params", [])]
+        node["parameters"] = {**(node.get("parameters") or {}), "use_sim_time": True}
+    out = folder / f"{graph.stem}_sim_time.yaml"
+    out.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return out
 
 
 def stop(proc: subprocess.Popen[Any], timeout: float = 30.0) -> None:
@@ -123,6 +158,11 @@ def main() -> None:
     ap.add_argument("--bag", default=None)
     ap.add_argument("--single-process", action="store_true")
     ap.add_argument("--keep", default=None, help="keep the recording and report in DIR")
+    ap.add_argument("--rate", type=float, default=None,
+                    help="replay at this speed factor instead of --fast")
+    ap.add_argument("--sim-time", action="store_true",
+                    help="run every node of the graph with use_sim_time:=true")
+    ap.add_argument("--arm", action="store_true", help="arm the ROKAD before the replay")
     args = ap.parse_args()
     bag = trial_bag(args.bag)
     tmp = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="e2e_replay_"))
@@ -132,7 +172,10 @@ def main() -> None:
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                PYTHONUNBUFFERED="1")
     graph = ROOT / "config" / "pipeline_full.yaml"
-    mode = "single-process" if args.single_process else "multi-process"
+    if args.sim_time:
+        graph = sim_time_graph(graph, tmp)
+    mode = ("single-process" if args.single_process else "multi-process") + (
+        ", use_sim_time" if args.sim_time else "") + (f", rate {args.rate}" if args.rate else "")
     print(f"bench_e2e_replay: {bag.name} through {graph.name} ({mode}), domain {DOMAIN}, "
           f"load average before {', '.join(f'{x:.1f}' for x in os.getloadavg())}", flush=True)
     with open(tmp / "pipeline.log", "w") as plog, open(tmp / "record.log", "w") as rlog:
@@ -145,9 +188,12 @@ def main() -> None:
                                stdout=rlog, stderr=subprocess.STDOUT, start_new_session=True)
         probe = Probe()
         try:
+            if args.arm:
+                print(f"arm: {probe.arm()}", flush=True)
             t0 = time.monotonic()
+            speed = ["--rate", str(args.rate)] if args.rate else ["--fast"]
             play = subprocess.run(
-                ["slip_bag", "play", str(bag), "--fast", "--clock", "--wait-for-subscribers",
+                ["slip_bag", "play", str(bag), *speed, "--clock", "--wait-for-subscribers",
                  "1", "--settle", "1.0", "--wait-timeout", "180", "--ack-timeout", "120", "-q"],
                 env=env, capture_output=True, text=True, timeout=900)
             t_play = time.monotonic() - t0
