@@ -119,9 +119,13 @@ def test_every_sample_once_in_order(tmp_path: Path, ros_env: dict[str, str],
                                 env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 text=True)
     try:
-        _wait_graph(node, lambda: all(node.count_subscribers(t) >= 1 for t in OUT_TOPICS)
-                    and all(node.count_publishers(t) >= 1 for t in OUT_TOPICS),
-                    60, "the ingest nodes and the recorder to match")
+        # the recorder subscribed, and every ingest node's own publisher has matched it (from
+        # its diagnostics): frames published before that match would be lost (volatile)
+        frames_keys = [f"{n}: {s} frames" for n in ("imu_ingest", "shoe_ingest")
+                       for s in ("left", "right")]
+        _wait_graph(node, lambda: all("output_subscribers=1" in diagnostics.get(k, "")
+                                      for k in frames_keys),
+                    90, "the ingest nodes' outputs to match the recorder")
         play = subprocess.run(
             # every played topic must have matched its ingest subscriber before the first message
             ["slip_bag", "play", str(raw), "-q", "--wait-for-subscribers", "1", "--settle", "2"],
@@ -129,8 +133,6 @@ def test_every_sample_once_in_order(tmp_path: Path, ros_env: dict[str, str],
         assert play.returncode == 0, play.stdout + play.stderr
         # the nodes may still work through their queues: wait until every ingest reports all
         # N frames in its diagnostics (or nothing moved for 15 s), then give the recorder 2 s
-        frames_keys = [f"{n}: {s} frames" for n in ("imu_ingest", "shoe_ingest")
-                       for s in ("left", "right")]
         last, since = "", time.monotonic()
         while time.monotonic() - since < 15.0:
             now = " ".join(diagnostics.get(k, "") for k in frames_keys)

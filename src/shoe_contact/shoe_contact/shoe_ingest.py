@@ -85,6 +85,7 @@ class ShoeIngest(AlignedIngestNode[Any]):
         ]
         self._subs.append(self.create_subscription(
             PressureArray, "shoe/pressure", self._on_pressure, self.input_qos))
+        self.output_publisher = self._pub
         self._sequence = 0
         self.get_logger().info(f"{self.side} shoe: {', '.join(SHOE_INPUTS)} -> "
                                f"{self._pub.topic_name}")

@@ -20,6 +20,7 @@ from rcl_interfaces.msg import (
 )
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from rclpy.qos import QoSProfile
 
 from slip_bringup.core.alignment import (
@@ -100,6 +101,7 @@ class AlignedIngestNode(Node, Generic[T]):
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._diag_timer = self.create_timer(1.0, self.publish_diagnostics)
         self._last_counts = {s: 0 for s in self.sensors}
+        self.output_publisher: Publisher | None = None  # set by the subclass (diagnostics)
         self._last_diag_ns: int | None = None
 
     # -- parameters ------------------------------------------------------------------------
@@ -166,5 +168,7 @@ class AlignedIngestNode(Node, Generic[T]):
             f"{self.get_name()}: {self.side} frames", OK if al.frames else WARN,
             "publishing" if al.frames else "no frame yet",
             {"frames": al.frames, "pending": al.pending(),
-             "out_of_order_frames": al.out_of_order_frames}))
+             "out_of_order_frames": al.out_of_order_frames,
+             "output_subscribers": (self.output_publisher.get_subscription_count()
+                                    if self.output_publisher is not None else 0)}))
         self._diag_pub.publish(arr)

@@ -78,6 +78,7 @@ class ImuIngest(AlignedIngestNode[Values]):
                                      raw=True)
             for name in IMU_NAMES
         ]
+        self.output_publisher = self._pub
         self._sequence = 0
         self._frame_id = f"{self.side}_leg"
         self.get_logger().info(
