@@ -9,8 +9,8 @@ Usage::
 replayed through the whole graph (raw + ground-truth topics and the pipeline's outputs),
 prints a short verdict (heel strike, true slip onset, detection and its latency, estimated
 vs true slip distance, recovery phases, knee torque timeline, safety events) and writes
-``DIR/report.md``, PNG plots and ``DIR/metrics.json``. Ground truth comes from the recorded
-bag, or from ``--truth`` (the original trial) for the topics the recording lacks. Missing
+``DIR/report.md``, PNG plots and ``DIR/metrics.json``. Ground truth comes from ``--truth``
+(the replayed trial, complete) when given, else from the recording. Missing
 topics are reported and their sections skipped.
 
 ``batch`` runs the pipeline's core algorithms in-process on every gait_sim bag of a folder
@@ -111,7 +111,7 @@ _ROWS: dict[str, _Row] = {
 
 
 def load_run(recorded: Path, truth: Path | None = None) -> RecordedRun:
-    """Read a recorded bag (and ground truth from ``truth`` where the recording lacks it).
+    """Read a recorded bag; ground truth from ``truth`` (the replayed trial) when given.
 
     Raises:
         EvalError: the bag cannot be opened.
@@ -160,10 +160,11 @@ def load_run(recorded: Path, truth: Path | None = None) -> RecordedRun:
             print(f"slip_eval: {path}: read up to damage: {reader.damage}", file=sys.stderr)
         return {k for k in wanted.values()}
 
-    found = read(recorded, names)
-    if truth is not None:
-        gt_keys = [k for k in names if k.startswith("gt_") and k not in found]
-        found |= read(truth, gt_keys)
+    # the replayed trial is the complete ground truth (a recording under load can miss some
+    # of it): with --truth, ground truth comes from there, the rest from the recording
+    gt_all = [k for k in names if k.startswith("gt_")]
+    found = read(truth, gt_all) if truth is not None else set()
+    found |= read(recorded, [k for k in names if k not in found])
     run.missing = sorted(names[k] for k in names if k not in found)
     return run
 
