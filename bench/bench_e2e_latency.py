@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-DOMAIN = int(os.environ.get("SLIPGUARD_BENCH_DOMAIN", "97"))
+DOMAIN = int(os.environ.get("SLIPGUARD_BENCH_DOMAIN") or os.environ.get("ROS_DOMAIN_ID") or "97")
 
 
 def trial_bag(arg: str | None) -> Path:

@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
-DOMAIN = int(os.environ.get("SLIPGUARD_BENCH_DOMAIN", "98"))
+DOMAIN = int(os.environ.get("SLIPGUARD_BENCH_DOMAIN") or os.environ.get("ROS_DOMAIN_ID") or "98")
 RAW_EXCLUDE = ("^/(left|right)/(imu/(thigh|shank|heel)|shoe/(heel_wrench|forefoot_wrench|"
                "pressure$))")
 
