@@ -152,10 +152,18 @@ def run(mode: str, bag: Path, seconds: float, rate: float = 1000.0) -> dict[str,
             data[8:12], "little")
         slip_seen.append((sec + 1e-9 * nsec, time.time()))
 
-    from slip_msgs.msg import SlipState
+    assist_seen: list[tuple[float, float]] = []  # (stamp, t_arrival) of AssistCommand
+
+    def on_assist(data: bytes) -> None:
+        sec, nsec = int.from_bytes(data[4:8], "little", signed=True), int.from_bytes(
+            data[8:12], "little")
+        assist_seen.append((sec + 1e-9 * nsec, time.time()))
+
+    from slip_msgs.msg import AssistCommand, SlipState
 
     for side in ("left", "right"):
         client.create_subscription(SlipState, f"/{side}/slip_state", on_slip, qos, raw=True)
+    client.create_subscription(AssistCommand, "/rokad/assist_command", on_assist, qos, raw=True)
     steps = [0]  # control steps the balance_controller reports in /diagnostics ("steps")
 
     def on_diag(arr: Any) -> None:
@@ -261,9 +269,12 @@ def run(mode: str, bag: Path, seconds: float, rate: float = 1000.0) -> dict[str,
             to_can.append(ft[j] - pub_t[k])
     to_slip = [t - pub_t[index[round(st * 1e6)]] for st, t in slip_seen
                if index.get(round(st * 1e6), -1) >= warm]
+    to_assist = [t - pub_t[index[round(st * 1e6)]] for st, t in assist_seen
+                 if index.get(round(st * 1e6), -1) >= warm]
     return {"mode": mode, "sent": n, "commands": len(to_drv), "to_driver": np.array(to_drv),
             "accepted_total": len(accepted), "balance_steps": steps[0],
-            "slip_states": len(to_slip), "to_slip": np.array(to_slip), "rate": rate,
+            "slip_states": len(to_slip), "to_slip": np.array(to_slip),
+            "to_assist": np.array(to_assist), "rate": rate,
             "to_can": np.array(to_can), "late": late, "load": os.getloadavg()}
 
 
@@ -282,6 +293,8 @@ def show(r: dict[str, Any]) -> None:
           f"steps reported by balance_controller (/diagnostics) {r['balance_steps']}")
     print(f"  LegImu publish -> SlipState at a probe ({r['slip_states']} of {2 * r['sent']}):"
           f" {dist(r['to_slip'])}")
+    print(f"  LegImu publish -> AssistCommand at the probe ({len(r['to_assist'])}):"
+          f" {dist(r['to_assist'])}")
     print(f"  LegImu publish -> driver accepts AssistCommand: {dist(r['to_driver'])}")
     print(f"  LegImu publish -> HOST_COMMAND frame on CAN:    {dist(r['to_can'])}")
 
