@@ -277,7 +277,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.rule == "seed":
             cal = calibrate(runs)
         else:
-            cal = calibrate_envelope(runs, cfg0.indicator.slip_threshold, cfg0.indicator.beta)
+            cal = calibrate_envelope(runs, cfg0.indicator.slip_threshold, cfg0.indicator.beta,
+                                     blanking=cfg0.indicator.blanking_time)
         values["indicator.gamma_deg_s2"] = cal.gamma_deg_s2
         values["indicator.slip_threshold"] = cal.slip_threshold
         print(f"calibrated ({args.rule} rule) on {len(cal_paths)} bags, {cal.n_stances} stances: "

@@ -29,6 +29,7 @@
       median_window: 0.0  # [s] running median on a_hx and a_t1y before the low-pass (impact spikes)
       cutoff_hz: 20.0  # [Hz] causal 2nd-order low-pass on a_hx and a_t1y (0 = off)
       gravity_compensation: false  # remove g*sin(tilt) from a_t1y and a_hx in (5.13) (False = seed form)
+      blanking_time: 0.0  # [s] no slip test this long after heel strike (impact transient; 0 = seed)
       saturation: 1000000.0  # [m/s^2] |S_I| is saturated here
     ekf:
       foot_link: true  # add the heel-to-ankle vector rotated by the heel gyro to (5.9), (5.10)

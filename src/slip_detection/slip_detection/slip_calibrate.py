@@ -89,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
             cal = calibrate(results, window=args.window, k=args.k)
         else:
             cal = calibrate_envelope(results, cfg.indicator.slip_threshold,
-                                     beta=cfg.indicator.beta, k=args.k)
+                                     beta=cfg.indicator.beta, k=args.k,
+                                     blanking=cfg.indicator.blanking_time)
     except (SlipDetectionError, ValueError, OSError) as err:
         print(f"slip_calibrate: {err}", file=sys.stderr)
         return 2

@@ -107,3 +107,11 @@ def test_duplicate_and_garbage_samples():
 def test_bad_parameters_raise_with_a_message(name, value):
     with pytest.raises(SlipConfigError, match=name.split(".")[-1]):
         DetectorConfig.from_values({name: value})
+
+
+def test_blanking_time_delays_the_slip_test_after_heel_strike(slip_walk):
+    blank = DetectorConfig.from_values({"indicator.blanking_time": 0.05})
+    r = replay(blank, slip_walk.data)
+    assert len(r.detections) == 1
+    hs, det = r.detections[0]
+    assert det - hs >= 0.05

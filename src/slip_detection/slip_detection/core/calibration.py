@@ -106,7 +106,7 @@ def calibrate(
 
 def calibrate_envelope(
     results: Sequence[ReplayResult], slip_threshold: float, beta: float = math.e,
-    k: float = 2.0, min_stances: int = 5,
+    k: float = 2.0, min_stances: int = 5, blanking: float = 0.0,
 ) -> Calibration:
     """The largest gamma that flags no calibration stance, minus k standard deviations.
 
@@ -114,8 +114,9 @@ def calibrate_envelope(
     thetaddot_HH (heel-strike transients) away from the mean profile's trough: inside each
     normal stance window (detected heel strike to heel off), every sample with a positive
     heel acceleration bounds gamma by ``thetaddot_deg - ln(xddot_s / S_s) / ln(beta)`` (the
-    S_I >= S_s test solved for gamma); the stance's bound is the minimum over its window, and
-    gamma is the mean of the bounds minus ``k`` standard deviations, never above their minimum.
+    S_I >= S_s test solved for gamma); the stance's bound is the minimum over its window
+    (from ``blanking`` s after heel strike, as the detector tests), and gamma is the mean of
+    the bounds minus ``k`` standard deviations, never above their minimum.
 
     Raises:
         CalibrationError: fewer than ``min_stances`` usable stances.
@@ -129,7 +130,7 @@ def calibrate_envelope(
             later = [t for t in ho if t > t_hs]
             if not later:
                 continue
-            m = (r.t >= t_hs) & (r.t <= later[0]) & (r.heel_acceleration > 0.0)
+            m = (r.t >= t_hs + blanking) & (r.t <= later[0]) & (r.heel_acceleration > 0.0)
             if not m.any():
                 bounds.append(math.inf)
                 continue

@@ -89,6 +89,9 @@ _DETECTOR = [
               0.0, 0.1),
     ParamSpec("indicator.gravity_compensation", False,
               "remove g*sin(tilt) from a_t1y and a_hx in (5.13) (False = seed form)"),
+    ParamSpec("indicator.blanking_time", 0.0,
+              "[s] no slip test this long after heel strike (impact transient; 0 = seed)",
+              0.0, 0.2),
     ParamSpec("indicator.saturation", 1.0e6, "[m/s^2] |S_I| is saturated here", 1.0, 1.0e300),
     # EKF (5.5)-(5.11)
     ParamSpec("ekf.foot_link", True,
@@ -183,6 +186,7 @@ class IndicatorConfig:
     cutoff_hz: float = 20.0
     median_window: float = 0.0
     gravity_compensation: bool = False
+    blanking_time: float = 0.0
     saturation: float = 1.0e6
 
     @property
@@ -259,6 +263,7 @@ class DetectorConfig:
                 median_window=v["indicator.median_window"],
                 gravity_compensation=bool(merged["indicator.gravity_compensation"]),
                 saturation=v["indicator.saturation"],
+                blanking_time=v["indicator.blanking_time"],
             ),
             ekf=EkfConfig(
                 hold_time=v["ekf.hold_time"],

@@ -320,6 +320,7 @@ class LegSlipDetector:
         if (
             in_stance
             and math.isnan(st.detection_t)
+            and b.t - st.t_hs >= cfg.indicator.blanking_time
             and slip_condition(b.a_hx_ind, b.thdd, cfg.indicator)
         ):
             self._detected = True
