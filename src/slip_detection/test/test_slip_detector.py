@@ -110,8 +110,8 @@ def test_bad_parameters_raise_with_a_message(name, value):
 
 
 def test_blanking_time_delays_the_slip_test_after_heel_strike(slip_walk):
-    blank = DetectorConfig.from_values({"indicator.blanking_time": 0.05})
+    blank = DetectorConfig.from_values({"indicator.blanking_time": 0.016})
     r = replay(blank, slip_walk.data)
     assert len(r.detections) == 1
     hs, det = r.detections[0]
-    assert det - hs >= 0.05
+    assert det - hs >= 0.016 > replay(CFG, slip_walk.data).detections[0][1] - hs
