@@ -78,16 +78,19 @@ def main() -> None:
     print(f"  300-beam solve, RCOF/mu 0.1-0.99: median {np.median(times):.2f} ms, "
           f"max {np.max(times):.2f} ms")
 
-    for label, setup in (("reference steps (h_max 5e-5 s, fast factor 0.3)", FingertipSetup()),
-                         ("coarse steps (h_max 1e-3 s, fast factor 0.1; distorts the cycles)",
-                          FingertipSetup(h_max=1e-3, fast_step_factor=0.1))):
+    for label, setup, scheme in (
+            ("exponential scheme (h_max 1e-3 s, fast factor 0.15; matches the explicit "
+             "reference)", FingertipSetup(), "exponential"),
+            ("split scheme (h_max 1e-3 s, fast factor 0.1; what the node uses, distorts the "
+             "cycles)", FingertipSetup(fast_step_factor=0.1), "split")):
         net, _, _ = setup.build()
+        net.scheme = scheme
         sd = np.array([setup.sliding_velocity, 0.0])
         net.advance(1.0, sd)  # into the stick-slip regime
         t0 = time.process_time()
         steps = net.advance(2.0, sd)
         cpu = time.process_time() - t0
-        print(f"LuGre fingertip ({net.n} beams), {label}: {2.0 / cpu:.1f}x real time "
+        print(f"LuGre fingertip ({net.n} beams), {label}: {2.0 / cpu:.2f}x real time "
               f"(CPU time), {steps / 2.0:.0f} steps/s, {cpu / steps * 1e6:.0f} us/step "
               f"(target >= 10x)")
 

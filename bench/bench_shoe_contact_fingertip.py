@@ -6,7 +6,7 @@ patch reach kinetic friction during the first loading (Fig. 3.6: outer ring firs
 centre-line friction profile shape (Fig. 3.8: double peak while partially slipping, central
 peak once sliding). Plots go to --out (default /tmp/shoe_contact_bench).
 
-    python bench/bench_shoe_contact_fingertip.py [--duration 20] [--v-s 0.002] [--out DIR]
+    python bench/bench_shoe_contact_fingertip.py [--duration 6] [--v-s 0.002] [--out DIR]
 """
 
 from __future__ import annotations
@@ -35,7 +35,8 @@ def _pct(a: float, b: float) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--duration", type=float, default=20.0, help="[s] simulated sliding time")
+    ap.add_argument("--duration", type=float, default=6.0,
+                    help="[s] simulated sliding time (the issue-5 numbers used 20)")
     ap.add_argument("--v-s", type=float, default=None, help="Stribeck velocity [m/s]")
     ap.add_argument("--fast-step-factor", type=float, default=None)
     ap.add_argument("--h-max", type=float, default=None, help="[s] step while sticking")
