@@ -17,9 +17,9 @@ mkdir -p "$OUT" "$(dirname "$TRIAL")"
 say() { printf '[demo] %s\n' "$*"; }
 
 if [ ! -f "$TRIAL" ]; then
-  say "simulating the slip trial $TRIAL (gait_sim: 1.2 m/s, right heel strike on a mu = 0.05 patch)"
-  gait_sim trial -o "$TRIAL" --scenario slip --slip-side right --mu 0.05 --speed 1.2 --seed 3 \
-    --duration 6
+  say "simulating the slip trial $TRIAL (gait_sim: 1.2 m/s, right heel strike on a 0.3 m patch of mu = 0.05)"
+  gait_sim trial -o "$TRIAL" --scenario slip --slip-side right --mu 0.05 --patch-length 0.3 \
+    --speed 1.2 --seed 3 --duration 6
 fi
 
 pids=()

@@ -397,6 +397,8 @@ class RokadDriverNode(LifecycleNode):
         msg = RokadState()
         # stamp: ROS time of the status frame this state reflects
         age = 0.0 if math.isinf(snap.status_age) else snap.status_age
+        # with use_sim_time the clock reads 0 until the first /clock: never go below zero
+        age = min(age, ros_now.nanoseconds * 1e-9)
         msg.header.stamp = (ros_now - Duration(seconds=age)).to_msg()
         msg.header.frame_id = f"{self.side}_knee"
         msg.side = self.side
