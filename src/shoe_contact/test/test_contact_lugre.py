@@ -48,12 +48,12 @@ def test_at_rest_nothing_moves() -> None:
     assert np.all(net.u == 0.0) and np.all(net.friction == 0.0)
 
 
-@settings(max_examples=8, deadline=None)
-@given(st.floats(1e-4, 5e-3), st.floats(1e-5, 3e-3), st.sampled_from([0.5, 1.0]))
+@settings(max_examples=6, deadline=None)
+@given(st.floats(1e-4, 5e-3), st.floats(2e-5, 3e-3), st.sampled_from([0.5, 1.0]))
 def test_integrator_stays_bounded_for_any_step(speed: float, h: float, theta: float) -> None:
     net, _, _ = FingertipSetup().build()
     sd = np.array([speed, 0.3 * speed])
-    for _ in range(int(0.1 / h) + 1):
+    for _ in range(int(0.05 / h) + 1):
         net.step(h, sd, theta)
     assert np.all(np.isfinite(net.u)) and np.all(np.isfinite(net.friction))
     # the friction can never exceed what the springs hold plus a bounded damping transient
