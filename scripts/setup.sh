@@ -103,6 +103,9 @@ for _slipguard_pkg in "\$_slipguard_root"/install/*/; do
 done
 export PATH
 export ROS_AUTOMATIC_DISCOVERY_RANGE="\${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+# one BLAS thread per process: a dozen node processes share two cores, and threaded OpenBLAS
+# made small factorisations 10-100x slower here (32 ms vs 0.35 ms for a banded Cholesky)
+export OPENBLAS_NUM_THREADS="\${OPENBLAS_NUM_THREADS:-1}"
 export SLIPGUARD_ROOT="\$_slipguard_root"
 unset _slipguard_root _slipguard_u _slipguard_pkg _slipguard_bin
 EOF
