@@ -260,13 +260,13 @@ def run(mode: str, bag: Path, seconds: float, rate: float = 1000.0) -> dict[str,
     ft = sorted(frames_t)
     to_drv, to_can = [], []
     for stamp, t_drv in accepted:
-        k = index.get(round(stamp * 1e6))
-        if k is None or k < warm:
+        found = index.get(round(stamp * 1e6))
+        if found is None or found < warm:
             continue
         j = bisect_right(ft, t_drv)
-        to_drv.append(t_drv - pub_t[k])
+        to_drv.append(t_drv - pub_t[found])
         if j < len(ft):
-            to_can.append(ft[j] - pub_t[k])
+            to_can.append(ft[j] - pub_t[found])
     to_slip = [t - pub_t[index[round(st * 1e6)]] for st, t in slip_seen
                if index.get(round(st * 1e6), -1) >= warm]
     to_assist = [t - pub_t[index[round(st * 1e6)]] for st, t in assist_seen

@@ -191,9 +191,9 @@ def main() -> None:
             if args.arm:
                 print(f"arm: {probe.arm()}", flush=True)
             t0 = time.monotonic()
-            speed = ["--rate", str(args.rate)] if args.rate else ["--fast"]
+            pace = ["--rate", str(args.rate)] if args.rate else ["--fast"]
             play = subprocess.run(
-                ["slip_bag", "play", str(bag), *speed, "--clock", "--wait-for-subscribers",
+                ["slip_bag", "play", str(bag), *pace, "--clock", "--wait-for-subscribers",
                  "1", "--settle", "1.0", "--wait-timeout", "180", "--ack-timeout", "120", "-q"],
                 env=env, capture_output=True, text=True, timeout=900)
             t_play = time.monotonic() - t0
