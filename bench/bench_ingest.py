@@ -18,6 +18,7 @@ import statistics
 import struct
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -121,23 +122,29 @@ def main() -> None:
         node.create_subscription(LegImu, f"/{side}/imu/leg", on_leg(side), qos, raw=True)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
+    # the counter spins in its own thread (a spin_once loop would be the bottleneck)
+    spinner = threading.Thread(target=ex.spin, daemon=True)
+    spinner.start()
     deadline = time.monotonic() + 60
     while not ready.is_set() or any(node.count_publishers(f"/{s}/imu/leg") == 0
                                     for s in ("left", "right")):
-        ex.spin_once(timeout_sec=0.1)
+        time.sleep(0.1)
         if time.monotonic() > deadline:
             sys.exit("bench_ingest: the ingest nodes did not come up within 60 s")
     cpu0 = [cpu_seconds(p.pid) for p in procs]
+    cpu_pub0, cpu_self0 = cpu_seconds(pub.pid), cpu_seconds(os.getpid())
     t0 = time.monotonic()
     go.set()
     while pub.is_alive() and time.monotonic() - t0 < args.seconds + 30:
-        ex.spin_once(timeout_sec=0.05)
+        time.sleep(0.05)
     elapsed = time.monotonic() - t0
     cpu1 = [cpu_seconds(p.pid) for p in procs]
+    cpu_pub = cpu_seconds(pub.pid) - cpu_pub0 if pub.is_alive() else float("nan")
+    cpu_self = cpu_seconds(os.getpid()) - cpu_self0
     # drain what is still queued (counted, but not in the CPU window): stop after 2 s idle
     last_total, idle_since = -1, time.monotonic()
     while time.monotonic() - idle_since < 2.0 and time.monotonic() - t0 < args.seconds + 60:
-        ex.spin_once(timeout_sec=0.05)
+        time.sleep(0.05)
         total = sum(counts.values())
         if total != last_total:
             last_total, idle_since = total, time.monotonic()
@@ -145,6 +152,7 @@ def main() -> None:
     for p in procs:
         p.terminate()
         p.wait(timeout=10)
+    ex.shutdown()
     node.destroy_node()
     rclpy.try_shutdown()
 
@@ -165,6 +173,8 @@ def main() -> None:
               f"p99 {lat[int(0.99 * (len(lat) - 1))]:.2f} ms, max {lat[-1]:.2f} ms")
     for side, c0, c1 in zip(("left", "right"), cpu0, cpu1, strict=True):
         print(f"  CPU imu_ingest /{side}: {100 * (c1 - c0) / elapsed:.1f} % of one core")
+    print(f"  CPU publisher: {100 * cpu_pub / elapsed:.1f} %, counter: "
+          f"{100 * cpu_self / elapsed:.1f} % of one core")
 
 
 if __name__ == "__main__":
