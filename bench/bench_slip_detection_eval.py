@@ -173,7 +173,7 @@ def report(tot: Totals, title: str) -> None:
               f"true |x_s| {s.max_slip * 1e3:.1f} mm")
 
 
-def plots(tot: Totals, out_dir: Path) -> None:
+def plots(tot: Totals, out_dir: Path, thr: float) -> None:
     """Figs. 5.5 (EKF vs truth), 5.8 (S_I profiles) and 5.10 (distance and detection time)."""
     import matplotlib
 
@@ -206,14 +206,14 @@ def plots(tot: Totals, out_dir: Path) -> None:
         for _leg, r, sts in tot.runs:
             for s in sts:
                 if (s.is_slip if want else s.is_normal):
-                    m = (r.t >= s.hs) & (r.t <= s.hs + 0.6)
-                    ax[k].plot(r.t[m] - s.hs, np.clip(r.slip_indicator[m], -2.0, 10.0), lw=0.7)
-        thr = tot.runs[0][1] if tot.runs else None
-        if thr is not None:
-            ax[k].axhline(1.57, color="k", ls=":")
+                    # S_I inside the detector's stance window, as the test sees it
+                    m = (r.t >= s.hs - 0.01) & (r.t <= s.hs + 0.6) & (r.in_stance > 0)
+                    ax[k].plot(r.t[m] - s.hs, np.clip(r.slip_indicator[m], -2.0, 10.0), ".",
+                               ms=1.0)
+        ax[k].axhline(thr, color="k", ls=":")
         ax[k].set_title(f"Fig. 5.8 analogue: {label}")
         ax[k].set_xlabel("time since heel strike [s]")
-    ax[0].set_ylabel("S_I [m/s^2] (clipped to -2..10)")
+    ax[0].set_ylabel("S_I in the stance window [m/s^2] (clipped to -2..10)")
     fig.tight_layout()
     fig.savefig(out_dir / "slip_detection_fig5_8.png", dpi=100)
     plt.close(fig)
@@ -304,7 +304,7 @@ def main(argv: list[str] | None = None) -> int:
             report(per_bag, f"{path.name}")
     report(tot, f"all {len(paths)} bags")
     if args.plots:
-        plots(tot, Path(args.plots))
+        plots(tot, Path(args.plots), float(values.get("indicator.slip_threshold", 1.57)))
     return 0
 
 
