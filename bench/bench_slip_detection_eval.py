@@ -181,9 +181,12 @@ def plots(tot: Totals, out_dir: Path, thr: float) -> None:
     import matplotlib.pyplot as plt
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    slips = [(leg, r, s) for leg, r, sts in tot.runs for s in sts if s.is_slip]
+    slips = [(leg, r, s) for leg, r, sts in tot.runs for s in sts
+             if s.is_slip and s.patch and math.isfinite(s.detection)]
     if slips:
-        leg, r, s = max(slips, key=lambda x: x[2].max_slip)
+        # a typical case: the detected patch slip of median distance
+        slips.sort(key=lambda x: x[2].max_slip)
+        leg, r, s = slips[len(slips) // 2]
         m = (r.t >= s.hs - 0.05) & (r.t <= s.hs + 0.45)
         tt = r.t[m] - s.hs
         fig, ax = plt.subplots(3, 1, figsize=(6, 7), sharex=True)
