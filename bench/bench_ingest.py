@@ -132,14 +132,16 @@ def main() -> None:
         if time.monotonic() > deadline:
             sys.exit("bench_ingest: the ingest nodes did not come up within 60 s")
     cpu0 = [cpu_seconds(p.pid) for p in procs]
-    cpu_pub0, cpu_self0 = cpu_seconds(pub.pid), cpu_seconds(os.getpid())
+    assert pub.pid is not None
+    pub_pid = pub.pid
+    cpu_pub0, cpu_self0 = cpu_seconds(pub_pid), cpu_seconds(os.getpid())
     t0 = time.monotonic()
     go.set()
     while pub.is_alive() and time.monotonic() - t0 < args.seconds + 30:
         time.sleep(0.05)
     elapsed = time.monotonic() - t0
     cpu1 = [cpu_seconds(p.pid) for p in procs]
-    cpu_pub = cpu_seconds(pub.pid) - cpu_pub0 if pub.is_alive() else float("nan")
+    cpu_pub = cpu_seconds(pub_pid) - cpu_pub0 if pub.is_alive() else float("nan")
     cpu_self = cpu_seconds(os.getpid()) - cpu_self0
     # drain what is still queued (counted, but not in the CPU window): stop after 2 s idle
     last_total, idle_since = -1, time.monotonic()
