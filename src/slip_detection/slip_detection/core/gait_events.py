@@ -10,10 +10,11 @@ shank rotates forward over the foot).
   are rejected as implausible. A stride longer than ``max_stride`` starts a new walking bout
   (its stride_time is NaN). No swing, no heel strike: standing still never opens a stance.
 * Foot slap (optional, ``heel_rate_jump`` > 0): a change of the heel rate w_h by more than
-  ``heel_rate_jump`` within ``jump_window`` s, at least ``min_swing_time`` s after the swing
-  started, is the heel strike too (whichever comes first). The foot's rotation is jolted
-  when the heel lands; in gait_sim bags this marks the contact within ~2 ms, while the
-  shank-rate peak comes ~40 ms later, and in slips (the shank rotating backwards) much later.
+  ``heel_rate_jump`` within ``jump_window`` s (or one sample period if longer), at least
+  ``min_swing_time`` s after the swing started, is the heel strike too (whichever comes
+  first). The foot's rotation is jolted when the heel lands; in gait_sim bags this marks
+  the contact within ~2 ms, while the shank-rate peak comes ~40 ms later, and in slips (the
+  shank rotating backwards) much later.
 * Heel off: integrate w_s from the heel strike (zero initial value) to theta_Sh, then the heel
   gyro w_h (zero initial value) to theta_He (seed: 22 deg and 3 deg).
 * Toe off: the last peak of w_s between heel off and the next swing onset (reported at the
@@ -103,7 +104,8 @@ class GaitEventDetector:
             return False
         hist = self._heel_hist
         hist.append((t, w_h))
-        while hist and t - hist[0][0] > cfg.jump_window:
+        # keep the previous sample even when the sample period exceeds the window (100 Hz)
+        while len(hist) > 2 and t - hist[0][0] > cfg.jump_window:
             hist.popleft()
         if t - self._swing_t < cfg.min_swing_time:
             return False
