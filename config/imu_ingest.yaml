@@ -5,7 +5,7 @@
 # on the lateral side with x along the segment; on the right leg that turns y and z around.
 /left/imu_ingest:
   ros__parameters:
-    tolerance: 0.0005          # [s] stamp spread allowed inside one frame
+    tolerance: 0.0009          # [s] a sample stamp may be this far from its frame's median
     max_wait: 0.5              # [s] a sample waits this long (receive time) for late partners
     silence_timeout: 0.1       # [s] a sensor this far behind is reported silent
     time_jump_reset: 1.0       # [s] backwards jump treated as a time reset (looped bag)
@@ -19,7 +19,7 @@
       heel: {axes: [anterior, inferior, left], misalignment_rpy_deg: [0.0, 0.0, 0.0]}
 /right/imu_ingest:
   ros__parameters:
-    tolerance: 0.0005
+    tolerance: 0.0009
     max_wait: 0.5
     silence_timeout: 0.1
     time_jump_reset: 1.0

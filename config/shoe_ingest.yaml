@@ -3,7 +3,7 @@
 # as shoe-frame directions (forward, backward, left, right, up, down).
 /**/shoe_ingest:
   ros__parameters:
-    tolerance: 0.0005          # [s]
+    tolerance: 0.0009          # [s] from the frame's median stamp (< 1 period - jitter)
     max_wait: 0.5              # [s] receive time a sample waits for late partners
     silence_timeout: 0.1       # [s]
     time_jump_reset: 1.0       # [s]

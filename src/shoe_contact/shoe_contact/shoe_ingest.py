@@ -42,7 +42,7 @@ from shoe_contact.core.shoe_alignment import (
 from slip_msgs.msg import PressureArray, SmartShoe
 
 DEFAULT_TIMING = AlignmentTiming(
-    tolerance=0.0005, max_wait=0.5, silence_timeout=0.1, time_jump_reset=1.0
+    tolerance=0.0009, max_wait=0.5, silence_timeout=0.1, time_jump_reset=1.0
 )
 
 _SENSOR_POSITION_DEFAULTS = {

@@ -62,7 +62,8 @@ class AlignedIngestNode(Node, Generic[T]):
             description="side 'left' or 'right'; empty = last namespace component (/left, /right)",
             read_only=True))
         self.declare_parameter("tolerance", defaults.tolerance, float_descriptor(
-            "[s] largest spread of the sample stamps inside one frame", 0.0, 0.05))
+            "[s] largest distance of a sample stamp from the median stamp of its frame "
+            "(keep it below one sample period minus the stamp jitter)", 0.0, 0.05))
         self.declare_parameter("max_wait", defaults.max_wait, float_descriptor(
             "[s] how long (receive time) a sample waits for its partners before it is dropped",
             0.0001, 10.0))

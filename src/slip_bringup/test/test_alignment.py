@@ -91,8 +91,9 @@ def test_invariants_under_arbitrary_input(events):
     assert stamps == sorted(set(stamps))  # strictly increasing
     used = set()
     for f in frames:
-        ts = [t for t, _ in f.samples.values()]
-        assert max(ts) - min(ts) <= MS
+        ts = sorted(t for t, _ in f.samples.values())
+        centre = ts[(len(ts) - 1) // 2]
+        assert all(abs(t - centre) <= MS for t in ts)
         for s, (t, payload) in f.samples.items():
             assert payload == (s, t)
             assert (s, t) not in used  # each sample at most once
@@ -132,3 +133,21 @@ def test_waiting_longer_than_max_wait_in_receive_time_drops():
             al.push(s, k * MS, (s, k * MS), (1.0,), received_ns=k * 5 * MS)
     # a and b waited up to 45 ms of receive time for c: the ones older than 20 ms are gone
     assert al.stats["a"].unmatched == 5 and al.pending() == 10
+
+
+def test_one_sensor_jittered_late_still_makes_its_frame():
+    # spread 0.8 ms > tolerance 0.5 ms, but every sample is within 0.5 ms of the median
+    al = make()
+    frames = feed(al, [("a", 10 * MS, 1.0), ("b", 10 * MS + 100_000, 1.0),
+                       ("c", 10 * MS - 300_000, 1.0), ("c", 11 * MS, 1.0)])
+    assert len(frames) == 1 and al.stats["c"].unmatched == 0
+    frames = feed(al, [("a", 11 * MS + 450_000, 1.0), ("b", 11 * MS + 200_000, 1.0)])
+    assert len(frames) == 1
+
+
+def test_a_lost_sample_loses_only_its_frame():
+    al = make()
+    ev = [(s, k * MS, 1.0) for k in range(1, 6) for s in SENSORS if not (s == "b" and k == 3)]
+    frames = feed(al, ev)
+    assert [f.stamp_ns for f in frames] == [1 * MS, 2 * MS, 4 * MS, 5 * MS]
+    assert al.stats["a"].unmatched == 1 and al.stats["c"].unmatched == 1

@@ -46,10 +46,11 @@ from slip_msgs.msg import LegImu
 
 Values = tuple[float, float, float, float, float, float]
 
-#: defaults for 100 Hz - 1 kHz IMUs: half a 1 kHz period of stamp spread; a complete frame
+#: defaults for 100 Hz - 1 kHz IMUs: samples within 0.9 ms of their frame's median stamp; a
+#: complete frame
 #: goes out at once, an incomplete one waits up to 0.5 s (receive time) for a late topic
 DEFAULT_TIMING = AlignmentTiming(
-    tolerance=0.0005, max_wait=0.5, silence_timeout=0.1, time_jump_reset=1.0
+    tolerance=0.0009, max_wait=0.5, silence_timeout=0.1, time_jump_reset=1.0
 )
 
 

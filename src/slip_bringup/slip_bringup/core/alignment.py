@@ -8,8 +8,12 @@ Policy (what a frame may be built from):
 * every sample is checked first: a non-finite value, or a stamp that does not increase for its
   sensor (duplicate or backwards), is rejected and counted with the reason; a backwards jump
   larger than ``time_jump_reset`` is a time reset (a looped bag): that sensor starts over;
-* a frame is emitted only when *every* sensor has a sample whose stamps all lie within
-  ``tolerance`` of each other; the frame's stamp is the mean of the sample stamps;
+* a frame is emitted only when *every* sensor has a sample and all of them lie within
+  ``tolerance`` of the median of their stamps (centring on the median, not requiring the
+  whole spread within the tolerance, keeps a frame whose one sensor jittered late: with
+  0.2 ms of stamp jitter per sensor a 0.5 ms spread limit lost 39 % of the frames of a
+  gait_sim trial, the median rule with 0.9 ms 0.2 %); the frame's stamp is the mean of the
+  sample stamps. The tolerance must stay below one sample period minus the stamp jitter;
 * a sample that cannot be matched any more (a partner's next sample is already past it, or
   it waited ``max_wait`` of *receive* time for a partner that did not come) is dropped and
   counted as unmatched, naming the sensors that were missing. Waiting is measured on the
@@ -86,7 +90,7 @@ class StampAligner(Generic[T]):
 
     Args:
         sensors: names of the sensors that make up one frame.
-        tolerance_ns: largest allowed spread of the stamps inside one frame.
+        tolerance_ns: largest allowed distance of a sample stamp from the frame's median.
         max_wait_ns: how long (receive time) a sample may wait for its partners.
         time_jump_reset_ns: a backwards stamp jump larger than this is a time reset.
     """
@@ -199,16 +203,19 @@ class StampAligner(Generic[T]):
             oldest_sensor = min(heads, key=lambda s: heads[s][0])
             oldest = heads[oldest_sensor][0]
             if len(heads) == len(self.sensors):
-                newest = max(h[0] for h in heads.values())
-                if newest - oldest <= self.tolerance_ns:
+                stamps = sorted(h[0] for h in heads.values())
+                centre = stamps[(len(stamps) - 1) // 2]
+                if stamps[0] >= centre - self.tolerance_ns and (
+                        stamps[-1] <= centre + self.tolerance_ns):
                     frame = self._emit(heads)
                     if frame is not None:
                         out.append(frame)
                     continue
-                # the oldest head's partners have moved past it: it can never match
+                # the oldest head is too early for this instant, or a partner has no sample
+                # of it (its head is already past): the oldest can never match
                 self._drop(oldest_sensor, missing=[
-                    s for s, h in heads.items() if h[0] - oldest > self.tolerance_ns
-                ])
+                    s for s, h in heads.items() if h[0] - centre > self.tolerance_ns
+                ] or [s for s, h in heads.items() if h[0] - oldest > self.tolerance_ns])
                 continue
             if self._recv_now - self._received[oldest_sensor][0] > self.max_wait_ns:
                 self._drop(oldest_sensor, missing=[s for s in self.sensors if s not in heads])
