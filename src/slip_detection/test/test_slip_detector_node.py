@@ -62,7 +62,7 @@ def test_node_detects_the_slip_and_reports(ros_env, ros_context):
     states: list[SlipState] = []
     events: list[GaitEvent] = []
     diags: list[DiagnosticArray] = []
-    node.create_subscription(SlipState, "/left/slip_state", states.append, QOS)
+    state_sub = node.create_subscription(SlipState, "/left/slip_state", states.append, QOS)
     node.create_subscription(GaitEvent, "/left/gait_event", events.append, QOS)
     node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
     pub = node.create_publisher(LegImu, "/left/imu/leg", QOS)
@@ -74,7 +74,9 @@ def test_node_detects_the_slip_and_reports(ros_env, ros_context):
     spin.start()
     try:
         end = time.monotonic() + 30.0
-        while pub.get_subscription_count() == 0 or not client.service_is_ready():
+        # both directions matched (SlipState back to us too) before streaming
+        while (pub.get_subscription_count() == 0 or state_sub.get_publisher_count() == 0
+               or not client.service_is_ready()):
             assert time.monotonic() < end, "slip_detector did not come up"
             assert proc.poll() is None, proc.stdout.read() if proc.stdout else ""
             time.sleep(0.1)
