@@ -6,6 +6,9 @@
 # Every node but the simulated device (it stands for hardware) runs on /clock (use_sim_time):
 # the replayed stamps are simulation time, and the driver expires an AssistCommand at its
 # stamp + duration on the node clock.
+# The slip detectors load the gait_sim profile (config/slip_detector_gait_sim.yaml: gamma
+# calibrated on simulated normal walking, heel-strike blanking) because this graph replays
+# gait_sim trials; for a lab's own recordings use slip_calibrate's output instead.
 # Start: slip_pipeline launch full [--single-process]   (make demo does it for you)
 graph: full
 description: raw sensors -> ingest -> slip detection / contact -> balance control -> ROKAD on CAN
@@ -38,13 +41,13 @@ nodes:
     package: slip_detection
     executable: slip_detector
     namespace: /left
-    params: [subject.yaml, slip_detector.yaml]
+    params: [subject.yaml, slip_detector.yaml, slip_detector_gait_sim.yaml]
     parameters: {use_sim_time: true}
   - label: right_slip_detector
     package: slip_detection
     executable: slip_detector
     namespace: /right
-    params: [subject.yaml, slip_detector.yaml]
+    params: [subject.yaml, slip_detector.yaml, slip_detector_gait_sim.yaml]
     parameters: {use_sim_time: true}
   - label: left_contact_estimator
     package: shoe_contact
@@ -67,14 +70,14 @@ nodes:
     package: rokad_driver
     executable: rokad_driver
     params: [subject.yaml, rokad_driver.yaml]
-    # 0.3 s device-status watchdog: ten Python processes share two non-real-time cores here
-    # and stall for up to ~200 ms under load (config/rokad_driver.yaml: 50 ms; 10-20 ms on an
-    # RT host)
-    parameters: {use_sim_time: true, status_timeout: 0.3}
+    # 1 s device status/heartbeat watchdogs: ten Python processes share two non-real-time
+    # cores here and the rokad process stalled for more than 0.3 s during replays (the
+    # defaults in config/rokad_driver.yaml are 50 ms / 0.3 s; use 10-20 ms on an RT host)
+    parameters: {use_sim_time: true, status_timeout: 1.0, heartbeat_timeout: 1.0}
     process: rokad
   - label: rokad_sim
     package: rokad_driver
     executable: rokad_sim
     params: [subject.yaml, rokad_sim.yaml]
-    parameters: {command_timeout: 0.3}   # firmware host-command watchdog, as above
+    parameters: {command_timeout: 1.0, heartbeat_timeout: 1.0}   # firmware watchdogs, as above
     process: rokad

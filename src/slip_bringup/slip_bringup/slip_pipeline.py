@@ -213,7 +213,9 @@ def launch_single_process(graph: Graph, overrides: dict[str, Path],
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 
     rclpy.init(args=["--ros-args"])
-    executor = MultiThreadedExecutor()
+    # enough threads that a busy node (a 1 kHz device simulation) cannot starve the others;
+    # the default is the number of CPUs (2 here)
+    executor = MultiThreadedExecutor(num_threads=max(4, len(graph.nodes) + 2))
     nodes: list[Any] = []
     try:
         for spec in graph.nodes:
