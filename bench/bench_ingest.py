@@ -86,6 +86,7 @@ def main() -> None:
     os.environ.setdefault("ROS_DOMAIN_ID", "91")
 
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -120,6 +121,15 @@ def main() -> None:
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     for side in ("left", "right"):
         node.create_subscription(LegImu, f"/{side}/imu/leg", on_leg(side), qos, raw=True)
+    # what the ingest nodes themselves say they published and dropped (their diagnostics)
+    published: dict[str, dict[str, str]] = {}
+
+    def on_diag(msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            if st.name.endswith(" frames") or st.name.endswith(" heel"):
+                published[st.name] = {kv.key: kv.value for kv in st.values}
+
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 50)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     # the counter spins in its own thread (a spin_once loop would be the bottleneck)
@@ -143,9 +153,12 @@ def main() -> None:
     cpu1 = [cpu_seconds(p.pid) for p in procs]
     cpu_pub = cpu_seconds(pub_pid) - cpu_pub0 if pub.is_alive() else float("nan")
     cpu_self = cpu_seconds(os.getpid()) - cpu_self0
-    # drain what is still queued (counted, but not in the CPU window): stop after 2 s idle
+    # drain what is still queued (counted, but not in the CPU window): stop after 2 s idle,
+    # and at least 2.5 s so that a last diagnostics round arrives
     last_total, idle_since = -1, time.monotonic()
-    while time.monotonic() - idle_since < 2.0 and time.monotonic() - t0 < args.seconds + 60:
+    drain_start = time.monotonic()
+    while (time.monotonic() - idle_since < 2.0 or time.monotonic() - drain_start < 2.5) and (
+            time.monotonic() - t0 < args.seconds + 60):
         time.sleep(0.05)
         total = sum(counts.values())
         if total != last_total:
@@ -173,6 +186,13 @@ def main() -> None:
     if lat:
         print(f"  latency stamp->LegImu received: p50 {statistics.median(lat):.2f} ms, "
               f"p99 {lat[int(0.99 * (len(lat) - 1))]:.2f} ms, max {lat[-1]:.2f} ms")
+    for name in sorted(published):
+        v = published[name]
+        if name.endswith("frames"):
+            print(f"  {name}: published {v.get('frames')}, pending {v.get('pending')}")
+        else:
+            print(f"  {name}: accepted {v.get('accepted')}, unmatched {v.get('unmatched')}, "
+                  f"rejected {v.get('rejected')}")
     for side, c0, c1 in zip(("left", "right"), cpu0, cpu1, strict=True):
         print(f"  CPU imu_ingest /{side}: {100 * (c1 - c0) / elapsed:.1f} % of one core")
     print(f"  CPU publisher: {100 * cpu_pub / elapsed:.1f} %, counter: "
