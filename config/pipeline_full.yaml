@@ -30,13 +30,19 @@ nodes:
     executable: shoe_ingest
     namespace: /left
     params: [subject.yaml, shoe_geometry.yaml, shoe_ingest.yaml]
-    parameters: {use_sim_time: true, input_reliability: reliable, input_depth: 1000}
+    # SmartShoe at 200 Hz: the quasi-static patch solve takes ~3 ms a frame, so 1 kHz would
+    # need 3 cores for the two contact estimators alone (the COP/ZMP needs no more than 200 Hz)
+    parameters: {use_sim_time: true, input_reliability: reliable, input_depth: 1000,
+                 decimation: 5}
   - label: right_shoe_ingest
     package: shoe_contact
     executable: shoe_ingest
     namespace: /right
     params: [subject.yaml, shoe_geometry.yaml, shoe_ingest.yaml]
-    parameters: {use_sim_time: true, input_reliability: reliable, input_depth: 1000}
+    # SmartShoe at 200 Hz: the quasi-static patch solve takes ~3 ms a frame, so 1 kHz would
+    # need 3 cores for the two contact estimators alone (the COP/ZMP needs no more than 200 Hz)
+    parameters: {use_sim_time: true, input_reliability: reliable, input_depth: 1000,
+                 decimation: 5}
   - label: left_slip_detector
     package: slip_detection
     executable: slip_detector

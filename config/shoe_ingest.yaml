@@ -10,6 +10,7 @@
     input_reliability: best_effort
     input_depth: 100
     pressure_cells: 32
+    decimation: 1              # publish every n-th frame (the contact models take ~3 ms a frame)
     negative_pressure_limit: 5000.0   # [Pa]
     mounting:
       heel_wrench: {axes: [forward, left, up]}

@@ -9,7 +9,8 @@ Subscribes (relative names):
         QoS from ``input_reliability`` (best_effort = sensor-data QoS, or reliable for replay).
 Publishes:
     shoe/state     slip_msgs/SmartShoe, reliable, depth 100: wrenches in the shoe frame about
-                   the shoe origin, pressure cells as received
+                   the shoe origin, pressure cells as received; every ``decimation``-th
+                   aligned frame (default 1: all)
     /diagnostics   diagnostic_msgs/DiagnosticArray at 1 Hz
 
 Sensor poses come from config/shoe_geometry.yaml (positions) and config/shoe_ingest.yaml (axes).
@@ -25,7 +26,7 @@ from typing import Any
 
 import rclpy
 from geometry_msgs.msg import Wrench, WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from slip_bringup.core.alignment import AlignedFrame, AlignmentTiming
 from slip_bringup.ingest_node import AlignedIngestNode, IngestConfigError, float_descriptor
@@ -77,6 +78,12 @@ class ShoeIngest(AlignedIngestNode[Any]):
         self.declare_parameter("negative_pressure_limit", 5000.0, float_descriptor(
             "[Pa] a cell below minus this is a sensor fault (smaller negatives are noise)",
             0.0, 1e6))
+        self.declare_parameter("decimation", 1, ParameterDescriptor(
+            description="publish every n-th aligned frame (1 = all); the contact models need "
+                        "a few ms per frame, 1 kHz is more than they can follow", read_only=True,
+            integer_range=[IntegerRange(from_value=1, to_value=100, step=1)]))
+        self._decimation = int(self.get_parameter("decimation").value)
+        self._aligned = 0
         self._pub = self.create_publisher(SmartShoe, "shoe/state", STATE_QOS)
         self._subs = [
             self.create_subscription(WrenchStamped, f"shoe/{name}", self._on_wrench(name),
@@ -120,6 +127,9 @@ class ShoeIngest(AlignedIngestNode[Any]):
         return out
 
     def _publish(self, frame: AlignedFrame[Any]) -> None:
+        self._aligned += 1
+        if (self._aligned - 1) % self._decimation:
+            return
         s = frame.samples
         p: PressureArray = s["pressure"][1]
         out = SmartShoe(
