@@ -67,9 +67,10 @@ if result is None or not result.success:
 print(f"[demo] ROKAD armed: {result.message}")
 EOF
 
-RATE="${SLIPGUARD_DEMO_RATE:-0.25}"
+RATE="${SLIPGUARD_DEMO_RATE:-0.1}"
 say "replaying $TRIAL at ${RATE}x with /clock (slip_bag play; waits for every subscriber)"
-# ${RATE}x: 24 topics at 1 kHz in, ~15 out, all Python, on a 2-core wearable-class machine;
+# 0.1x by default: 24 topics at 1 kHz in, ~15 out, ten Python processes on two cores (at
+# 0.25x the graph fell behind and results varied from run to run);
 # every algorithm runs on header stamps, so the replay rate does not change the results;
 # keep-all: a subscriber that falls behind slows the player down instead of losing messages
 slip_bag play "$TRIAL" --clock --rate "$RATE" --keep-all --wait-for-subscribers 1 --settle 1.0 -q
