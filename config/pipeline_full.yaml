@@ -71,7 +71,10 @@ nodes:
     package: balance_control
     executable: balance_controller
     params: [subject.yaml, balance_controller.yaml]
-    parameters: {use_sim_time: true}
+    # AssistCommands live 0.2 s (config: 50 ms): the rokad process, which simulates the device
+    # at 1 kHz in Python, took up to ~0.1 s of sim time to take a command during replays here;
+    # the driver still drops a command 0.1 s after its arrival (command_timeout)
+    parameters: {use_sim_time: true, assist.command_duration: 0.2}
   - label: rokad_driver
     package: rokad_driver
     executable: rokad_driver
