@@ -27,7 +27,7 @@ def test_sim_params_from_config_are_valid() -> None:
 
 
 @pytest.mark.parametrize(("values", "fragment"), [
-    ({"interface": "udp_multicast"}, "interface"),
+    ({"interface": "nosuch_can_interface"}, "interface"),
     ({"channel": ""}, "channel"),
     ({"bitrate": 123}, "bitrate"),
     ({"command_rate": 0.0}, "command_rate"),
