@@ -20,17 +20,14 @@ only built when all three inputs have a sample within the stamp tolerance.
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable
 from typing import Any
 
-import rclpy
 from geometry_msgs.msg import Wrench, WrenchStamped
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from slip_bringup.core.alignment import AlignedFrame, AlignmentTiming
-from slip_bringup.ingest_node import AlignedIngestNode, IngestConfigError, float_descriptor
-from slip_bringup.node_utils import STATE_QOS, make_executor, ns_to_stamp, stamp_to_ns
+from slip_bringup.ingest_node import AlignedIngestNode, float_descriptor, run_ingest
+from slip_bringup.node_utils import STATE_QOS, ns_to_stamp, stamp_to_ns
 
 from shoe_contact.core.shoe_alignment import (
     SHOE_INPUTS,
@@ -146,22 +143,7 @@ class ShoeIngest(AlignedIngestNode[Any]):
 
 def main(args: list[str] | None = None) -> None:
     """Run one shoe_ingest node."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ShoeIngest()
-        executor = make_executor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (IngestConfigError, ShoeGeometryError) as err:
-        print(f"shoe_ingest: configuration error: {err}", file=sys.stderr)
-        sys.exit(2)
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_ingest(ShoeIngest, "shoe_ingest", (ShoeGeometryError,), args)
 
 
 if __name__ == "__main__":

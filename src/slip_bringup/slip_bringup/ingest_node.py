@@ -7,10 +7,12 @@ create their subscriptions with :meth:`input_qos` and feed :meth:`offer`.
 
 from __future__ import annotations
 
+import sys
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any, Generic, TypeVar
 
+import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -18,6 +20,7 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
@@ -31,7 +34,7 @@ from slip_bringup.core.alignment import (
     aligner_from_timing,
     validate_timing,
 )
-from slip_bringup.node_utils import ERROR, OK, WARN, diagnostic_status, input_qos
+from slip_bringup.node_utils import ERROR, OK, WARN, diagnostic_status, input_qos, make_executor
 
 T = TypeVar("T")
 
@@ -173,3 +176,33 @@ class AlignedIngestNode(Node, Generic[T]):
              "output_subscribers": (self.output_publisher.get_subscription_count()
                                     if self.output_publisher is not None else 0)}))
         self._diag_pub.publish(arr)
+
+
+def run_ingest(
+    factory: Callable[[], Node],
+    name: str,
+    config_errors: tuple[type[Exception], ...],
+    args: list[str] | None = None,
+) -> None:
+    """``main()`` of an ingest node (ros2/demos shape): init, spin, clean shutdown.
+
+    A configuration error (``config_errors`` or :class:`IngestConfigError`) ends the process
+    with status 2 and a one-line message naming what to fix.
+    """
+    errors: tuple[type[Exception], ...] = (IngestConfigError, *config_errors)
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = factory()
+        executor = make_executor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except errors as err:
+        print(f"{name}: configuration error: {err}", file=sys.stderr)
+        sys.exit(2)
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

@@ -22,17 +22,14 @@ objects cost more than the whole alignment at 10 x 1 kHz.
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Callable
 from typing import Any
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from sensor_msgs.msg import Imu
 from slip_bringup.core.alignment import AlignedFrame, AlignmentTiming
-from slip_bringup.ingest_node import AlignedIngestNode, IngestConfigError
-from slip_bringup.node_utils import STATE_QOS, make_executor
+from slip_bringup.ingest_node import AlignedIngestNode, run_ingest
+from slip_bringup.node_utils import STATE_QOS
 
 from slip_detection.core.imu_alignment import (
     IMU_NAMES,
@@ -110,22 +107,7 @@ class ImuIngest(AlignedIngestNode[Values]):
 
 def main(args: list[str] | None = None) -> None:
     """Run one imu_ingest node."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ImuIngest()
-        executor = make_executor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (IngestConfigError, MountingError) as err:
-        print(f"imu_ingest: configuration error: {err}", file=sys.stderr)
-        sys.exit(2)
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_ingest(ImuIngest, "imu_ingest", (MountingError,), args)
 
 
 if __name__ == "__main__":
