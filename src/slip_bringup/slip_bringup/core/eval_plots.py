@@ -32,6 +32,23 @@ def _plt() -> Any:
     return plt
 
 
+def _save(plt: Any, fig: Any, out: Path, name: str, title: str | None = None) -> Path:
+    """Title, lay out, write ``out/name`` and close the figure."""
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = out / name
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def _side_rows(plt: Any, n: int) -> tuple[Any, Any]:
+    """One full-width row of axes per leg, sharing the time axis."""
+    fig, axes = plt.subplots(n, 1, figsize=(9, 3 * n), squeeze=False, sharex=True)
+    return fig, axes
+
+
 def _marks(ax: Any, run: RecordedRun, v: Verdict, side: str) -> None:
     ev = run.tables.get(f"gt_event/{side}")
     for i, t in enumerate(events_of(ev, HEEL_STRIKE)):
@@ -51,8 +68,7 @@ def plot_slip_indicator(run: RecordedRun, v: Verdict, out: Path) -> Path | None:
     if not sides:
         return None
     plt = _plt()
-    fig, axes = plt.subplots(len(sides), 1, figsize=(9, 3 * len(sides)), squeeze=False,
-                             sharex=True)
+    fig, axes = _side_rows(plt, len(sides))
     for ax, side in zip(axes[:, 0], sides, strict=True):
         ss = run.tables[f"slip_state/{side}"]
         ax.plot(ss["t"], np.clip(ss["slip_indicator"], -5.0, 20.0), lw=0.8, label="S_I")
@@ -61,12 +77,7 @@ def plot_slip_indicator(run: RecordedRun, v: Verdict, out: Path) -> Path | None:
         ax.set_ylabel(f"{side} S_I [m/s^2]\n(clipped -5..20)")
         ax.legend(loc="upper right", fontsize=7)
     axes[-1, 0].set_xlabel("stamp [s]")
-    fig.suptitle("Slip indicator vs threshold")
-    fig.tight_layout()
-    path = out / "slip_indicator.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out, "slip_indicator.png", "Slip indicator vs threshold")
 
 
 def plot_slip_distance(run: RecordedRun, v: Verdict, out: Path) -> Path | None:
@@ -75,8 +86,7 @@ def plot_slip_distance(run: RecordedRun, v: Verdict, out: Path) -> Path | None:
     if not sides:
         return None
     plt = _plt()
-    fig, axes = plt.subplots(len(sides), 1, figsize=(9, 3 * len(sides)), squeeze=False,
-                             sharex=True)
+    fig, axes = _side_rows(plt, len(sides))
     for ax, side in zip(axes[:, 0], sides, strict=True):
         if run.has(f"gt_slip/{side}"):
             gt = run.tables[f"gt_slip/{side}"]
@@ -89,12 +99,7 @@ def plot_slip_distance(run: RecordedRun, v: Verdict, out: Path) -> Path | None:
         ax.set_ylabel(f"{side} x_s [m]")
         ax.legend(loc="upper right", fontsize=7)
     axes[-1, 0].set_xlabel("stamp [s]")
-    fig.suptitle("Heel slip displacement: estimate vs truth")
-    fig.tight_layout()
-    path = out / "slip_distance.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out, "slip_distance.png", "Heel slip displacement: estimate vs truth")
 
 
 def plot_contact(run: RecordedRun, out: Path) -> Path | None:
@@ -123,11 +128,7 @@ def plot_contact(run: RecordedRun, out: Path) -> Path | None:
         axes[1, j].set_xlabel("stamp [s]")
         for a in axes[:, j]:
             a.legend(loc="upper right", fontsize=7)
-    fig.tight_layout()
-    path = out / "contact_patch.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out, "contact_patch.png")
 
 
 def plot_recovery(run: RecordedRun, out: Path) -> Path | None:
@@ -149,12 +150,7 @@ def plot_recovery(run: RecordedRun, out: Path) -> Path | None:
     ax[1].set_ylabel("[m] (relative to x_s)")
     ax[1].set_xlabel("stamp [s]")
     ax[1].legend(loc="upper right", fontsize=7)
-    fig.suptitle("Balance recovery")
-    fig.tight_layout()
-    path = out / "recovery.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out, "recovery.png", "Balance recovery")
 
 
 def plot_knee(run: RecordedRun, v: Verdict, out: Path) -> Path | None:
@@ -190,12 +186,7 @@ def plot_knee(run: RecordedRun, v: Verdict, out: Path) -> Path | None:
     ax[1].set_xlabel("stamp [s] (dashed: true onset, red: detection)")
     for a_ in ax:
         a_.legend(loc="upper right", fontsize=7)
-    fig.suptitle("ROKAD knee")
-    fig.tight_layout()
-    path = out / "knee_torque.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out, "knee_torque.png", "ROKAD knee")
 
 
 def report_plots(run: RecordedRun, v: Verdict, out: Path) -> dict[str, Path | None]:
