@@ -32,5 +32,10 @@
     lugre_h_max: 0.002             # [s]
     lugre_scheme: split            # split (real time) or exponential (accurate, ~10x the cost)
     lugre_max_steps: 10            # per frame (real-time budget; steps never shorter than dt/10)
-    publish_image: true
+    # the beam network + normal-load fit every 1/patch_rate of stamp time (0 = every frame);
+    # the other frames: this frame's COP, forces and RCOF with the last patch's grids. 25 Hz
+    # because only the F/T resultant feeds balance_controller (fresh on every frame) and the
+    # grids feed display and slip_eval; two shoes at 200 Hz took ~1.6 cores here, ~0.2 at 25 Hz
+    patch_rate: 25.0
+    publish_image: true              # one image per patch solve
     image_scale: 8

@@ -8,8 +8,24 @@ Publishes:
     contact_patch         slip_msgs/ContactPatch, reliable, depth 100, one per SmartShoe
     contact_patch/image   sensor_msgs/Image rgb8, reliable, depth 10: normal pressure (left
                           panel) and stick (green) / slip (red) map (right), toe up; shown by
-                          Foxglove's Image panel and RViz's Image display
+                          Foxglove's Image panel and RViz's Image display; one per patch solve
+                          (``patch_rate``)
     /diagnostics          diagnostic_msgs/DiagnosticArray at 1 Hz
+
+Patch rate (``patch_rate``, default 25 Hz; 0 = the full model on every frame): the
+normal-load distribution and the friction model of the patch (the quasi-static beam network
+takes ~1-4 ms a frame here, the normal-load fit ~1-2 ms more) run once per 1/patch_rate of
+stamp time, and at every change between swing and stance. Every other SmartShoe still gets
+its ContactPatch at the shoe rate: header, in_contact, cop, total_force, normal_force,
+tangential_force and rcof are this frame's F/T resultant (what balance_controller reads);
+model, the grids, slip_ratio and whole_patch_slip are the last solved patch (at most
+1/patch_rate old). Swing frames, bad or out-of-order frames always go through the full
+estimator (swing is cheap there; bad input gets its diagnostic at once). Consequences of a
+lower rate: the normal-load model's σ smoothing and the dead-cell counter
+(``dead_cell_frames``) count solves, not frames, and the LuGre model integrates the time
+between its solves in one call (use ``patch_rate: 0`` with ``model: lugre`` for the
+frame-rate dynamics). With ``patch_rate: 0`` the outputs are those of the estimator on every
+frame, as before.
 
 The model is chosen by the ``model`` parameter (quasi_static = Algorithm 1, lugre =
 Algorithm 2). The contour comes from config/shoe_geometry.yaml (``shoe.contour_x/y``, a left
@@ -23,11 +39,11 @@ import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small matrices: threads only contend
 
-import sys
+import dataclasses
+import math
 from typing import Any
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -35,16 +51,17 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
-from slip_bringup.node_utils import STATE_QOS, diagnostic_status
+from slip_bringup.node_utils import STATE_QOS, diagnostic_status, run_node
 
-from shoe_contact.core.errors import ContactModelError, GeometryError
+from shoe_contact.core.errors import ContactInputError, ContactModelError, GeometryError
 from shoe_contact.core.estimator import (
     ERROR,
+    MODEL_NONE,
+    WARN,
     ContactEstimator,
     EstimatorConfig,
     Health,
@@ -53,6 +70,7 @@ from shoe_contact.core.estimator import (
 )
 from shoe_contact.core.geometry import Contour
 from shoe_contact.core.image import render_patch
+from shoe_contact.core.normal_load import Wrench, resultant_forces
 from slip_msgs.msg import ContactPatch, SmartShoe
 
 IMAGE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -105,6 +123,98 @@ _STR_PARAMS: dict[str, tuple[str, str]] = {
 }
 
 
+#: [Hz] default patch solve rate: balance_controller needs only in_contact, COP and F_n (fresh
+#: on every frame); the grids feed the image, Foxglove and slip_eval, for which 25 Hz (one
+#: solve every 40 ms, 8th frame at 200 Hz) is plenty; two shoes then cost ~0.2 core instead
+#: of ~1.6 at 200 Hz on this host (bench/bench_e2e_replay.py)
+PATCH_RATE_DEFAULT = 25.0
+PATCH_RATE_MAX = 1000.0
+#: [s] a frame this close before the next due solve gets the solve (stamp jitter)
+PATCH_DUE_TOLERANCE = 0.0005
+
+
+def validate_patch_rate(rate: float) -> str | None:
+    """Error message for an unusable ``patch_rate``, or None."""
+    if not (math.isfinite(rate) and 0.0 <= rate <= PATCH_RATE_MAX):
+        return (f"patch_rate must be 0 (every frame) or in (0, {PATCH_RATE_MAX:g}] Hz, "
+                f"got {rate}")
+    return None
+
+
+class PatchScheduler:
+    """Runs the full estimator at ``rate`` (stamp time), the F/T resultant on every frame.
+
+    A frame gets the full :meth:`ContactEstimator.process` when the rate is 0, when no patch
+    is held, when the last solve is 1/rate old (less :data:`PATCH_DUE_TOLERANCE`), when the
+    frame is not a loaded stance frame with finite wrenches and a newer stamp (swing, bad
+    input: the estimator decides and reports), and always after a frame that gave no patch.
+    Any other frame returns the held patch with this frame's resultant force fields.
+    """
+
+    def __init__(self, estimator: ContactEstimator, rate: float) -> None:
+        """Schedule ``estimator`` at ``rate`` [Hz] (0: every frame)."""
+        self.estimator = estimator
+        self.rate = rate
+        self._held: PatchEstimate | None = None
+        self._due = math.inf
+        self._last_stamp = -math.inf
+        self.solves = 0
+        self.held_frames = 0
+
+    def process(self, s: ShoeSample) -> tuple[PatchEstimate, bool]:
+        """(estimate of this frame, whether the full estimator ran)."""
+        if self._held is not None and self.rate > 0.0:
+            cheap = self._resultant_only(s)
+            if cheap is not None:
+                self._last_stamp = s.stamp
+                self.held_frames += 1
+                return cheap, False
+        if math.isfinite(s.stamp) and s.stamp <= self._last_stamp:
+            return self._drop_stale(), True
+        est = self.estimator.process(s)
+        self.solves += 1
+        if math.isfinite(s.stamp) and s.stamp > self._last_stamp:
+            self._last_stamp = s.stamp
+        if est.model != MODEL_NONE and self.rate > 0.0:
+            self._held = est
+            self._due = s.stamp + 1.0 / self.rate - PATCH_DUE_TOLERANCE
+        else:
+            self._held = None
+        return est, True
+
+    def _drop_stale(self) -> PatchEstimate:
+        """Drop a frame not newer than the newest one (held frames included).
+
+        The estimator's own last stamp may be an older solved frame, so the scheduler drops it
+        as the estimator would, with the same diagnostic.
+        """
+        hl = self.estimator.health
+        hl.frames += 1
+        hl.rejected += 1
+        hl.level = WARN
+        hl.message = "duplicate or backwards stamp: frame dropped"
+        return PatchEstimate(available_mu=self.estimator.config.available_mu)
+
+    def _resultant_only(self, s: ShoeSample) -> PatchEstimate | None:
+        held = self._held
+        assert held is not None
+        if not (math.isfinite(s.stamp) and self._last_stamp < s.stamp < self._due):
+            return None
+        try:
+            forces = resultant_forces(Wrench.from_sequence(s.heel),
+                                      Wrench.from_sequence(s.forefoot))
+        except ContactInputError:
+            return None
+        if not forces.normal_force >= self.estimator.config.contact_force_threshold:
+            return None  # swing (or NaN): the estimator decides
+        return dataclasses.replace(
+            held, cop=forces.cop,
+            total_force=(float(forces.total[0]), float(forces.total[1]),
+                         float(forces.total[2])),
+            normal_force=forces.normal_force, tangential_force=forces.tangential_force,
+            rcof=forces.rcof)
+
+
 def _set(cfg: EstimatorConfig, path: str, value: Any) -> None:
     obj: Any = cfg
     parts = path.split(".")
@@ -155,8 +265,14 @@ class ContactEstimatorNode(Node):
         for name, (path, desc) in _STR_PARAMS.items():
             self.declare_parameter(name, str(_get(defaults, path)),
                                    ParameterDescriptor(description=desc))
+        self.declare_parameter("patch_rate", PATCH_RATE_DEFAULT, ParameterDescriptor(
+            description="[Hz] of stamp time: how often the normal-load and friction model of "
+                        "the patch runs (0 = every frame); the other frames get this frame's "
+                        "F/T resultant (COP, forces, RCOF) with the last patch's grids",
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=PATCH_RATE_MAX,
+                                                     step=0.0)]))
         self.declare_parameter("publish_image", True, ParameterDescriptor(
-            description="publish contact_patch/image"))
+            description="publish contact_patch/image (one per patch solve)"))
         self.declare_parameter("image_scale", 8, ParameterDescriptor(
             description="pixels per beam in the image", integer_range=[
                 IntegerRange(from_value=1, to_value=64, step=1)]))
@@ -172,8 +288,13 @@ class ContactEstimatorNode(Node):
                 f"side must be 'left' or 'right' (parameter or namespace), got {side!r}")
         self.side = side
         cfg, err = config_from_values(self._values())
+        err = err or validate_patch_rate(float(self.get_parameter("patch_rate").value))
         if err:
             raise ContactModelError(f"contact_estimator parameters: {err}")
+        self._patch_rate = float(self.get_parameter("patch_rate").value)
+        self.scheduler: PatchScheduler | None = None
+        self._held_msg: ContactPatch | None = None
+        self._frames_in = 0
         self._contour: Contour | None = None
         self.estimator: ContactEstimator | None = None
         self._geometry_error = ""
@@ -183,6 +304,7 @@ class ContactEstimatorNode(Node):
                 [float(v) for v in self.get_parameter("shoe.contour_y").value],
                 mirror_y=side == "right")
             self.estimator = ContactEstimator(self._contour, cfg)
+            self.scheduler = PatchScheduler(self.estimator, self._patch_rate)
         except GeometryError as geo:
             # stay up: publish MODEL_NONE patches and an ERROR diagnostic saying what to fix
             self._geometry_error = f"unusable shoe contour: {geo}"
@@ -197,7 +319,8 @@ class ContactEstimatorNode(Node):
         beams = 0 if self.estimator is None else int(self.estimator.grid.inside.sum())
         self.get_logger().info(
             f"{side} shoe: {self._sub.topic_name} -> {self._pub.topic_name} "
-            f"({cfg.model}, {beams} beams of {cfg.cell_size * 1e3:.1f} mm)")
+            f"({cfg.model}, {beams} beams of {cfg.cell_size * 1e3:.1f} mm, patch "
+            + (f"at {self._patch_rate:g} Hz)" if self._patch_rate > 0 else "on every frame)"))
 
     def _values(self, override: list[Parameter] | None = None) -> dict[str, Any]:
         names = [*_FLOAT_PARAMS, *_INT_PARAMS, *_STR_PARAMS]
@@ -208,6 +331,18 @@ class ContactEstimatorNode(Node):
         return vals
 
     def _on_set(self, params: list[Parameter]) -> SetParametersResult:
+        rate = self._patch_rate
+        for p in params:
+            if p.name == "patch_rate":
+                rate = float(p.value)
+                err = validate_patch_rate(rate)
+                if err:
+                    return SetParametersResult(successful=False, reason=err)
+        if all(p.name in ("patch_rate", "publish_image", "image_scale") for p in params):
+            self._patch_rate = rate
+            if self.scheduler is not None:
+                self.scheduler.rate = rate
+            return SetParametersResult(successful=True)
         cfg, err = config_from_values(self._values(params))
         if err:
             return SetParametersResult(successful=False, reason=err)
@@ -216,6 +351,8 @@ class ContactEstimatorNode(Node):
                 self.estimator = ContactEstimator(self._contour, cfg)
             except ContactModelError as e:
                 return SetParametersResult(successful=False, reason=str(e))
+            self.scheduler = PatchScheduler(self.estimator, rate)
+        self._patch_rate = rate
         self._cfg = cfg
         return SetParametersResult(successful=True)
 
@@ -231,15 +368,21 @@ class ContactEstimatorNode(Node):
             cell_area=np.asarray(msg.cell_area, dtype=float),
             max_skew=float(msg.max_skew),
         )
-        if self.estimator is None:
-            est = PatchEstimate(available_mu=self._cfg.available_mu)
+        self._frames_in += 1
+        if self.scheduler is None:
+            est, solved = PatchEstimate(available_mu=self._cfg.available_mu), True
         else:
-            est = self.estimator.process(sample)
-        out = to_message(est, self.side)
+            est, solved = self.scheduler.process(sample)
+        if solved or self._held_msg is None:
+            out = to_message(est, self.side)
+            self._held_msg = out
+        else:  # the held patch's grids, this frame's resultant
+            out = self._held_msg
+            set_resultant(out, est)
         out.header = msg.header
         out.header.frame_id = f"{self.side}_shoe"
         self._pub.publish(out)
-        if self.get_parameter("publish_image").value:
+        if solved and self.get_parameter("publish_image").value:
             img = render_patch(est.rows, est.cols, est.normal_pressure, est.cell_state,
                                int(self.get_parameter("image_scale").value))
             im = Image(height=int(img.shape[0]), width=int(img.shape[1]), encoding="rgb8",
@@ -256,6 +399,8 @@ class ContactEstimatorNode(Node):
             "model_cop_x": hl.model_cop[0], "model_cop_y": hl.model_cop[1],
             "saturated_cells": hl.saturated_cells, "dead_cells": hl.dead_cells,
             "bad_cells": hl.bad_cells, "last_solve_ms": hl.last_solve_ms,
+            "patch_rate_hz": self._patch_rate, "frames_in": self._frames_in,
+            "held_frames": self.scheduler.held_frames if self.scheduler is not None else 0,
         }
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
@@ -277,34 +422,26 @@ def to_message(est: PatchEstimate, side: str) -> ContactPatch:
                  "deformation_y"):
         setattr(m, name, np.asarray(getattr(est, name), dtype=np.float32))
     m.cell_state = np.asarray(est.cell_state, dtype=np.uint8).tobytes()
-    cx, cy = est.cop
-    m.cop.x, m.cop.y, m.cop.z = float(cx), float(cy), 0.0
-    m.total_force.x, m.total_force.y, m.total_force.z = (float(v) for v in est.total_force)
-    m.normal_force = float(est.normal_force)
-    m.tangential_force = float(est.tangential_force)
-    m.rcof = float(est.rcof)
+    set_resultant(m, est)
     m.available_mu = float(est.available_mu)
     m.slip_ratio = float(est.slip_ratio)
     m.whole_patch_slip = bool(est.whole_patch_slip)
     return m
 
 
+def set_resultant(m: ContactPatch, est: PatchEstimate) -> None:
+    """Copy the F/T resultant fields (COP, forces, RCOF) of ``est`` into ``m``."""
+    cx, cy = est.cop
+    m.cop.x, m.cop.y, m.cop.z = float(cx), float(cy), 0.0
+    m.total_force.x, m.total_force.y, m.total_force.z = (float(v) for v in est.total_force)
+    m.normal_force = float(est.normal_force)
+    m.tangential_force = float(est.tangential_force)
+    m.rcof = float(est.rcof)
+
+
 def main(args: list[str] | None = None) -> None:
-    """Run one contact_estimator node."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ContactEstimatorNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ContactModelError as err:
-        print(f"contact_estimator: configuration error: {err}", file=sys.stderr)
-        sys.exit(2)
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    """Run one contact_estimator node (spins slip_bringup's make_executor: EventsExecutor)."""
+    run_node(ContactEstimatorNode, "contact_estimator", (ContactModelError,), args)
 
 
 if __name__ == "__main__":
