@@ -15,19 +15,28 @@ Publishes:
 
 Sensor poses come from config/shoe_geometry.yaml (positions) and config/shoe_ingest.yaml (axes).
 Non-finite, malformed, repeated or backwards samples are rejected and counted; a frame is
-only built when all three inputs have a sample within the stamp tolerance.
+only built when all three inputs have a sample within the stamp tolerance. Inputs are read
+from and frames written to serialized CDR directly (raw subscriptions,
+slip_bringup.core.shoe_cdr): the message objects cost more than the alignment at 3 x 1 kHz;
+the pressure arrays go from the PressureArray into the SmartShoe as bytes.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Sequence
+from typing import Any, cast
 
-from geometry_msgs.msg import Wrench, WrenchStamped
+from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from slip_bringup.core.alignment import AlignedFrame, AlignmentTiming
+from slip_bringup.core.shoe_cdr import (
+    ShoeCdrError,
+    SmartShoeWriter,
+    read_pressure_array,
+    read_wrench_stamped,
+)
 from slip_bringup.ingest_node import AlignedIngestNode, float_descriptor, run_ingest
-from slip_bringup.node_utils import STATE_QOS, ns_to_stamp, stamp_to_ns
+from slip_bringup.node_utils import STATE_QOS
 
 from shoe_contact.core.shoe_alignment import (
     SHOE_INPUTS,
@@ -84,61 +93,59 @@ class ShoeIngest(AlignedIngestNode[Any]):
         self._pub = self.create_publisher(SmartShoe, "shoe/state", STATE_QOS)
         self._subs = [
             self.create_subscription(WrenchStamped, f"shoe/{name}", self._on_wrench(name),
-                                     self.input_qos)
+                                     self.input_qos, raw=True)
             for name in ("heel_wrench", "forefoot_wrench")
         ]
         self._subs.append(self.create_subscription(
-            PressureArray, "shoe/pressure", self._on_pressure, self.input_qos))
+            PressureArray, "shoe/pressure", self._on_pressure, self.input_qos, raw=True))
         self.output_publisher = self._pub
         self._sequence = 0
+        self._expected_cells = int(self.get_parameter("pressure_cells").value)
+        self._writer = SmartShoeWriter(f"{self.side}_shoe", self.side)
         self.get_logger().info(f"{self.side} shoe: {', '.join(SHOE_INPUTS)} -> "
                                f"{self._pub.topic_name}")
 
-    def _on_wrench(self, name: str) -> Callable[[WrenchStamped], None]:
-        def on_wrench(msg: WrenchStamped) -> None:
-            f, t = msg.wrench.force, msg.wrench.torque
-            for frame in self.offer(name, stamp_to_ns(msg.header.stamp), msg,
-                                    (f.x, f.y, f.z, t.x, t.y, t.z)):
+    def _on_wrench(self, name: str) -> Callable[[bytes], None]:
+        def on_wrench(data: bytes) -> None:
+            try:
+                stamp, values = read_wrench_stamped(data)
+            except ShoeCdrError as err:
+                self.aligner.reject(name, -1, f"malformed message: {err}")
+                return
+            for frame in self.offer(name, stamp, values, values):
                 self._publish(frame)
         return on_wrench
 
-    def _on_pressure(self, msg: PressureArray) -> None:
-        stamp = stamp_to_ns(msg.header.stamp)
+    def _on_pressure(self, data: bytes) -> None:
+        try:
+            stamp, (p, x, y, a), arrays = read_pressure_array(data)
+        except ShoeCdrError as err:
+            self.aligner.reject("pressure", -1, f"malformed message: {err}")
+            return
+        seq = cast(Sequence[float], p), cast(Sequence[float], x), cast(Sequence[float], y)
         problem = pressure_problem(
-            msg.pressure, msg.cell_x, msg.cell_y, msg.cell_area,
-            int(self.get_parameter("pressure_cells").value),
+            *seq, cast(Sequence[float], a), self._expected_cells,
             float(self.get_parameter("negative_pressure_limit").value))
         if problem:
             self.aligner.reject("pressure", stamp, problem)
             return
-        for frame in self.offer("pressure", stamp, msg, ()):
+        for frame in self.offer("pressure", stamp, arrays, ()):
             self._publish(frame)
 
-    def _wrench(self, name: str, msg: WrenchStamped) -> Wrench:
-        f, t = msg.wrench.force, msg.wrench.torque
-        (fx, fy, fz), (tx, ty, tz) = wrench_to_shoe(self._mount[name], (f.x, f.y, f.z),
-                                                    (t.x, t.y, t.z))
-        out = Wrench()
-        out.force.x, out.force.y, out.force.z = fx, fy, fz
-        out.torque.x, out.torque.y, out.torque.z = tx, ty, tz
-        return out
+    def _wrench(self, name: str, v: tuple[float, ...]) -> tuple[float, ...]:
+        f, t = wrench_to_shoe(self._mount[name], (v[0], v[1], v[2]), (v[3], v[4], v[5]))
+        return f + t
 
     def _publish(self, frame: AlignedFrame[Any]) -> None:
         self._aligned += 1
         if (self._aligned - 1) % self._decimation:
             return
         s = frame.samples
-        p: PressureArray = s["pressure"][1]
-        out = SmartShoe(
-            side=self.side, max_skew=frame.max_skew_ns * 1e-9, sequence=self._sequence,
-            heel_wrench=self._wrench("heel_wrench", s["heel_wrench"][1]),
-            forefoot_wrench=self._wrench("forefoot_wrench", s["forefoot_wrench"][1]),
-            pressure=p.pressure, cell_x=p.cell_x, cell_y=p.cell_y, cell_area=p.cell_area,
-        )
-        out.header.stamp = ns_to_stamp(frame.stamp_ns)
-        out.header.frame_id = f"{self.side}_shoe"
+        self._pub.publish(self._writer.write(
+            frame.stamp_ns, self._wrench("heel_wrench", s["heel_wrench"][1]),
+            self._wrench("forefoot_wrench", s["forefoot_wrench"][1]), s["pressure"][1],
+            frame.max_skew_ns * 1e-9, self._sequence))
         self._sequence = (self._sequence + 1) & 0xFFFFFFFF
-        self._pub.publish(out)
 
 
 def main(args: list[str] | None = None) -> None:
