@@ -5,9 +5,11 @@ Only conversions live here; no algorithm does.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
-from collections.abc import Callable, Mapping
+import time
+from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
 import rclpy
@@ -131,6 +133,41 @@ def make_executor(kind: str | None = None, context: Context | None = None) -> Ex
     raise ValueError(f"{EXECUTOR_ENV} must be one of {', '.join(EXECUTOR_KINDS)}, got {kind!r}")
 
 
+PROFILE_ENV = "SLIPGUARD_PROFILE_DIR"
+
+
+@contextlib.contextmanager
+def profiled(name: str) -> Iterator[None]:
+    """Profile the calling thread with cProfile while the block runs, if asked to.
+
+    With ``SLIPGUARD_PROFILE_DIR`` set, the stats go to ``<dir>/<name>-<pid>.prof`` (read
+    them with ``python -m pstats``) and ``<dir>/<name>-<pid>.cpu`` gets one line: the
+    thread's and the process's CPU seconds over the block (the difference is rmw/DDS
+    threads). Without it the block runs as is. For measurements only (cProfile roughly
+    doubles the cost of Python code; the timer is the thread's CPU clock).
+    """
+    folder = os.environ.get(PROFILE_ENV)
+    if not folder:
+        yield
+        return
+    import cProfile
+
+    prof = cProfile.Profile(time.thread_time)  # CPU time of this thread, not wall time
+    t_thread, t_proc, t_wall = time.thread_time(), time.process_time(), time.monotonic()
+    prof.enable()
+    try:
+        yield
+    finally:
+        prof.disable()
+        os.makedirs(folder, exist_ok=True)
+        base = os.path.join(folder, f"{name}-{os.getpid()}")
+        prof.dump_stats(base + ".prof")
+        with open(base + ".cpu", "w") as f:
+            f.write(f"thread {time.thread_time() - t_thread:.3f} process "
+                    f"{time.process_time() - t_proc:.3f} wall "
+                    f"{time.monotonic() - t_wall:.3f}\n")
+
+
 def spin_node(node: Node, kind: str | None = None) -> None:
     """Spin one node on :func:`make_executor` until its context shuts down.
 
@@ -140,7 +177,8 @@ def spin_node(node: Node, kind: str | None = None) -> None:
     executor = make_executor(kind, context=node.context)
     executor.add_node(node)
     try:
-        executor.spin()
+        with profiled(node.get_name()):
+            executor.spin()
     finally:
         executor.shutdown()
 
@@ -162,7 +200,8 @@ def run_node(
         node = factory()
         executor = make_executor()
         executor.add_node(node)
-        executor.spin()
+        with profiled(name):
+            executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except config_errors as err:

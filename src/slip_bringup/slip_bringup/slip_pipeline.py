@@ -243,7 +243,7 @@ def launch_single_process(graph: Graph, overrides: dict[str, Path],
     import rclpy
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 
-    from slip_bringup.node_utils import EXECUTOR_ENV, make_executor
+    from slip_bringup.node_utils import EXECUTOR_ENV, make_executor, profiled
 
     rclpy.init(args=["--ros-args"])
     if os.environ.get(EXECUTOR_ENV) == "multi":
@@ -271,7 +271,8 @@ def launch_single_process(graph: Graph, overrides: dict[str, Path],
         if duration:
             timer_node = nodes[0]
             timer_node.create_timer(duration, lambda: rclpy.try_shutdown())
-        executor.spin()
+        with profiled(graph.nodes[0].process or graph.name if graph.nodes else graph.name):
+            executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
