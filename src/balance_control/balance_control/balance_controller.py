@@ -4,6 +4,9 @@ Subscribes (both legs, reliable, depth 100, to lose nothing on replay):
     /left/slip_state, /right/slip_state        slip_msgs/SlipState (EKF q1, q2, x_s, xdot_s, v_hip)
     /left/gait_event, /right/gait_event        slip_msgs/GaitEvent (heel strike, toe-off)
     /left/contact_patch, /right/contact_patch  slip_msgs/ContactPatch (contact, COP -> ZMP)
+    SlipState and ContactPatch are read as serialized bytes (raw subscriptions, the fields the
+    controller uses: ~10x cheaper than message objects at 2 x 1 kHz); a malformed buffer is
+    dropped and counted (``malformed_inputs`` in /diagnostics).
 Publishes:
     /balance/recovery_target  slip_msgs/RecoveryTarget, reliable, depth 100, one per control step
     /rokad/assist_command     slip_msgs/AssistCommand, reliable, depth 100, one per control step
@@ -21,6 +24,7 @@ and /diagnostics says why.
 from __future__ import annotations
 
 import math
+import struct
 import time
 from collections import deque
 from typing import Any
@@ -36,6 +40,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from slip_bringup.node_utils import spin_node
 
 from balance_control.core.errors import BalanceControlError
 from balance_control.core.recovery import BalanceRecovery, RecoveryOutput
@@ -55,6 +60,63 @@ SIDES = ("left", "right")
 
 def _stamp_s(stamp: Any) -> float:
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+_II = struct.Struct("<iI")
+_5D = struct.Struct("<5d")
+_D = struct.Struct("<d")
+
+
+def read_slip_state(data: bytes) -> tuple[float, bool, bool, float, float, float, float, float,
+                                          float, float, bool]:
+    """The SlipState fields the controller uses, from its CDR bytes (raw subscription).
+
+    (stamp, in_stance, slip_detected, detection_stamp, heel_strike_stamp, x_s, xdot_s, q1, q2,
+    v_hip, ekf_active), stamps in seconds; 2 us instead of 23 us for deserialize_message.
+    Raises struct.error or IndexError on a short buffer.
+    """
+    b = memoryview(data)[4:]  # after the CDR encapsulation header
+    sec, nsec = _II.unpack_from(b, 0)
+    off = _skip_strings(b, 8, 2)  # header.frame_id, side
+    in_stance, ekf_active = b[off] != 0, b[off + 1] != 0
+    off = ((off + 2 + 7) & ~7) + 16  # slip_indicator, slip_threshold
+    slip_detected = b[off] != 0
+    off = (off + 1 + 3) & ~3
+    ds, dn = _II.unpack_from(b, off)
+    hs, hn = _II.unpack_from(b, off + 8)
+    off = (off + 16 + 7) & ~7
+    _t, x_s, xdot_s, q1, q2 = _5D.unpack_from(b, off)
+    (v_hip,) = _D.unpack_from(b, off + 40 + 16 * 8)  # after the 4x4 covariance
+    return (sec + 1e-9 * nsec, in_stance, slip_detected, ds + 1e-9 * dn, hs + 1e-9 * hn,
+            x_s, xdot_s, q1, q2, v_hip, ekf_active)
+
+
+def _skip_strings(b: memoryview, off: int, n: int) -> int:
+    for _ in range(n):
+        off = (off + 3) & ~3
+        off += 4 + int.from_bytes(b[off:off + 4], "little")
+    return off
+
+
+def read_contact_patch(data: bytes) -> tuple[float, bool, float, float]:
+    """(stamp [s], in_contact, cop.x, normal_force) of a serialized ContactPatch.
+
+    Skips the grids without building them (raw subscription; a ContactPatch object carries
+    six arrays of rows x cols cells). Raises struct.error or IndexError on a short buffer.
+    """
+    b = memoryview(data)[4:]
+    sec, nsec = _II.unpack_from(b, 0)
+    off = _skip_strings(b, 8, 2)  # header.frame_id, side
+    in_contact = b[off + 1] != 0  # after model (uint8)
+    off = ((off + 2 + 3) & ~3) + 8  # rows, cols
+    off = ((off + 7) & ~7) + 24  # cell_size, origin_x, origin_y
+    for size in (4, 4, 4, 4, 4, 1):  # 5 float32 grids, cell_state bytes
+        off = (off + 3) & ~3
+        off += 4 + size * int.from_bytes(b[off:off + 4], "little")
+    off = (off + 7) & ~7
+    cop_x, = _D.unpack_from(b, off)
+    normal_force, = _D.unpack_from(b, off + 48)  # after cop (3) and total_force (3)
+    return sec + 1e-9 * nsec, in_contact, cop_x, normal_force
 
 
 def _descriptor(spec: ParamSpec) -> ParameterDescriptor:
@@ -89,7 +151,7 @@ class BalanceController(Node):
         for side in SIDES:
             self._subs.append(
                 self.create_subscription(
-                    SlipState, f"/{side}/slip_state", self._slip_cb(side), STATE_QOS
+                    SlipState, f"/{side}/slip_state", self._slip_cb(side), STATE_QOS, raw=True
                 )
             )
             self._subs.append(
@@ -99,10 +161,12 @@ class BalanceController(Node):
             )
             self._subs.append(
                 self.create_subscription(
-                    ContactPatch, f"/{side}/contact_patch", self._contact_cb(side), STATE_QOS
+                    ContactPatch, f"/{side}/contact_patch", self._contact_cb(side), STATE_QOS,
+                    raw=True,
                 )
             )
         self._steps = 0
+        self._malformed = 0
         self._zmp_fallbacks = 0
         self._unavailable = 0
         self._period: dict[str, int] = {}
@@ -145,21 +209,16 @@ class BalanceController(Node):
 
     # -- inputs ------------------------------------------------------------------------------
     def _slip_cb(self, side: str) -> Any:
-        def on_slip(msg: SlipState) -> None:
-            stamp = _stamp_s(msg.header.stamp)
+        def on_slip(data: bytes) -> None:
+            try:
+                (stamp, in_stance, detected, det_stamp, hs_stamp, x_s, xdot_s, q1, q2, v_hip,
+                 ekf_active) = read_slip_state(data)
+            except (struct.error, IndexError) as err:
+                self._malformed_input(f"SlipState of {len(data)} bytes: {err}")
+                return
             accepted = self.recovery.on_slip_state(
-                side,
-                stamp,
-                msg.in_stance,
-                msg.slip_detected,
-                _stamp_s(msg.detection_stamp),
-                _stamp_s(msg.heel_strike_stamp),
-                msg.x_s,
-                msg.xdot_s,
-                msg.q1,
-                msg.q2,
-                msg.v_hip,
-                bool(msg.ekf_active),
+                side, stamp, in_stance, detected, det_stamp, hs_stamp, x_s, xdot_s, q1, q2,
+                v_hip, ekf_active,
             )
             if not accepted:
                 return
@@ -181,16 +240,19 @@ class BalanceController(Node):
         return on_event
 
     def _contact_cb(self, side: str) -> Any:
-        def on_contact(msg: ContactPatch) -> None:
-            self.recovery.on_contact_patch(
-                side,
-                _stamp_s(msg.header.stamp),
-                bool(msg.in_contact),
-                float(msg.cop.x),
-                float(msg.normal_force),
-            )
+        def on_contact(data: bytes) -> None:
+            try:
+                stamp, in_contact, cop_x, normal_force = read_contact_patch(data)
+            except (struct.error, IndexError) as err:
+                self._malformed_input(f"ContactPatch of {len(data)} bytes: {err}")
+                return
+            self.recovery.on_contact_patch(side, stamp, in_contact, cop_x, normal_force)
 
         return on_contact
+
+    def _malformed_input(self, what: str) -> None:
+        self._malformed += 1
+        self.get_logger().warning(f"dropped a malformed {what}", throttle_duration_sec=5.0)
 
     # -- step --------------------------------------------------------------------------------
     def _step(self, stamp: float) -> None:
@@ -346,6 +408,7 @@ class BalanceController(Node):
             "contradictory_steps": str(self._contradictions),
             "last_contradiction": self._last_contradiction,
             "rejected_inputs": str(self.recovery.rejected_inputs),
+            "malformed_inputs": str(self._malformed),
             "step_errors": str(self._errors),
             "last_error": self._last_error,
             "median_step_cost_us": f"{median_us:.1f}",
@@ -359,12 +422,12 @@ class BalanceController(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    """Run the balance_controller node."""
+    """Run the balance_controller node (on slip_bringup's make_executor: EventsExecutor)."""
     rclpy.init(args=args)
     node = None
     try:
         node = BalanceController()
-        rclpy.spin(node)
+        spin_node(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except BalanceControlError as err:
