@@ -146,6 +146,25 @@ def mcap_message_cost(n: int = 20000) -> float:
         return (time.process_time() - c0) / n * 1e6
 
 
+def kernel_compile_cost() -> tuple[float, float, float]:
+    """CPU s of ``import numba`` and of compiling / cache-loading the step kernels.
+
+    Each in a fresh child process: (import numba, kernels with an empty NUMBA_CACHE_DIR =
+    first-call JIT compile, kernels with that cache warm).
+    """
+    code = ("import time; c = time.process_time(); import numba; a = time.process_time() - c; "
+            "from gait_sim.core import kernels; c = time.process_time(); kernels.warm_up(); "
+            "print(a, time.process_time() - c)")
+    out = []
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, NUMBA_CACHE_DIR=d)
+        for _ in range(2):
+            r = subprocess.run([sys.executable, "-c", code], check=True, env=env,
+                               capture_output=True, text=True)
+            out.append([float(x) for x in r.stdout.split()])
+    return out[0][0], out[0][1], out[1][1]
+
+
 def cli_trial(duration: float) -> tuple[float, float, float]:
     """``gait_sim trial`` at 1 kHz as a child process: (CPU s, wall s, MB/s)."""
     with tempfile.TemporaryDirectory() as d:
@@ -198,6 +217,12 @@ def main() -> None:
                     help="also compare a 2 ms physics step with the 1 ms reference")
     a = ap.parse_args()
     d = a.duration
+    imp, cold, warm = kernel_compile_cost()
+    print(f"compiled kernels (numba): import numba {imp:.2f} s CPU; first-call JIT compile "
+          f"{cold:.2f} s CPU (empty cache), {warm:.2f} s with the cache warm "
+          f"(load {loadavg()})")
+    from gait_sim.core import kernels
+    kernels.warm_up()          # this process: compile or load once, outside the timings
     print(f"gait_sim speed, {d:.1f} s of walking at 1.2 m/s; x real time = simulated s per "
           f"CPU s (one core) and per wall s; load average {loadavg()}")
     st = stages(d)

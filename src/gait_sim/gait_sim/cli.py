@@ -203,6 +203,11 @@ def _run_jobs(jobs: list[tuple[TrialConfig, str]], out: str, workers: int) -> in
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     Path(out).mkdir(parents=True, exist_ok=True)
+    # compile (or load from the numba cache) the step kernels once here: the forked workers
+    # inherit them instead of each compiling (~5 s CPU cold) or loading (~0.3 s) on its own
+    from gait_sim.core import kernels
+
+    kernels.warm_up()
     rows: list[dict[str, Any]] = [{} for _ in jobs]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=workers) as pool:

@@ -38,6 +38,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gait_sim.core.gait_reference import GaitReference
+
+try:
+    from gait_sim.core import kernels
+except ImportError:   # pragma: no cover - numba is a pinned dependency (Integrator checks)
+    kernels = None    # type: ignore[assignment]
 from gait_sim.core.multibody import FOOT, HAT, SHANK, THIGH
 
 Array = NDArray[np.float64]
@@ -134,6 +139,35 @@ class GaitController:
         self.T = params.stride_time(ref, params.commanded_speed(0.0))
         self.state = ControllerState()
         self._thigh_mean = float(ref.coefficients["thigh"][0])
+        self._kernel_par: Array | None = None
+        self._kernel_tables: Array | None = None
+
+    def torques_compiled(self, t: float, q: Array, v: Array, com: Array, com_vel: Array,
+                         ankle_x: tuple[float, float],
+                         normal_load: tuple[float, float]) -> Array:
+        """:meth:`torques` through the compiled kernel: rows ``[τ, k_p, k_d]`` (3, 6).
+
+        ``kernels.gait_torques`` is the same law in the same operation order (the tests
+        check it against :meth:`torques`); ankle_x and normal_load are (left, right).
+        """
+        p, st = self.p, self.state
+        if self._kernel_par is None:
+            self._kernel_par = np.array([float(getattr(p, f)) for f in kernels.CONTROL_FIELDS])
+            tabs = self.ref._tables  # type: ignore[attr-defined]
+            self._kernel_tables = np.array([tabs["knee"], tabs["ankle"], tabs["thigh"]],
+                                           dtype=float)
+        v_cmd = p.commanded_speed(t)
+        amp = max(1.0, math.sqrt(v_cmd / self.ref.speed)) if p.scale_with_speed else 1.0
+        state = np.array([
+            t, st.t_hs, self.T, v_cmd, amp, 0.0 if st.lead == "left" else 1.0,
+            1.0 if st.swing["left"] else 0.0, 1.0 if st.swing["right"] else 0.0,
+            -1.0 if not st.reacting else (0.0 if st.reacting == "left" else 1.0),
+            st.reaction_start, ankle_x[0], ankle_x[1], normal_load[0], normal_load[1],
+            self._thigh_mean, self.gain_scale, self.leg_length])
+        assert self._kernel_tables is not None
+        out: Array = kernels.gait_torques(q, v, com, com_vel, state, self._kernel_par,
+                                          self._kernel_tables)
+        return out
 
     def phase(self, side: str, t: float) -> float:
         """Gait phase of ``side`` (0 = its heel strike), may exceed 1 in a late swing."""

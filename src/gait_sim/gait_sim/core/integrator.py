@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +44,18 @@ except (ImportError, AttributeError):   # pragma: no cover - other numpy version
     pass
 SIDES = ("left", "right")
 
+# The compiled kernels (gait_sim.core.kernels, numba) are the default step; the numpy
+# formulation below is the reference (GAIT_SIM_KERNELS=python selects it, e.g. to compare).
+try:
+    from gait_sim.core import kernels as _kernels
+except ImportError:   # pragma: no cover - numba is a pinned dependency
+    _kernels = None   # type: ignore[assignment]
+
+
+def compiled_default() -> bool:
+    """Whether an :class:`Integrator` uses the compiled kernels unless told otherwise."""
+    return _kernels is not None and os.environ.get("GAIT_SIM_KERNELS", "numba") != "python"
+
 
 @dataclass(slots=True)
 class StepResult:
@@ -54,6 +67,8 @@ class StepResult:
     sole: PointKinematics      # both soles, left points first, at the start of the step
     contact: ContactForces     # contact law output (modes, friction coefficients)
     applied: Array             # (2n, 2) world force actually applied on each sole point
+    normal_load: tuple[float, float] | None = None   # Σ applied z per foot (compiled path)
+    truth_sums: Array | None = None   # compiled path: (3, 9) per-foot sums (kernels.foot_sums)
 
 
 @dataclass(slots=True)
@@ -66,6 +81,8 @@ class Prepared:
     com_vel: Array
     u: Array | None = None           # [cos θ, sin θ] (14,)
     jac: Array | None = None         # (2 (7 + 2n), 7) angle Jacobians, link COMs then soles
+    kin: Array | None = None         # compiled path: the kernels' point table
+    ankle_x: tuple[float, float] | None = None   # mean x of the left / right sole points
 
 
 class Integrator:
@@ -86,7 +103,8 @@ class Integrator:
     """
 
     def __init__(self, biped: PlanarBiped, sole: SoleGeometry, floor: Floor,
-                 contact: PointContact, dt: float) -> None:
+                 contact: PointContact, dt: float, compiled: bool | None = None,
+                 heel_split_x: float | None = None) -> None:
         self.biped = biped
         self.sole = sole
         self.floor = floor
@@ -122,9 +140,59 @@ class Integrator:
         self._pd = slice(2 * npts, 2 * npts + 6)
         self._uidx = np.concatenate((np.arange(2, 9), np.arange(2, 9)))
         self._ushift = np.repeat((0.0, 0.5 * math.pi), 7)
+        self.compiled = compiled_default() if compiled is None else bool(compiled)
+        if self.compiled and _kernels is None:   # pragma: no cover
+            raise SimulationError("compiled kernels requested but numba is not importable")
+        # compiled path: offset tables, model constants and the contact state as arrays
+        self._oa = np.ascontiguousarray(self._all.oa[:npts])
+        self._ob = np.ascontiguousarray(self._all.ob[:npts])
+        self._com_w = biped.mass / biped.total_mass
+        self._mass = np.ascontiguousarray(biped.mass, dtype=float)
+        self._inertia = np.ascontiguousarray(biped.inertia, dtype=float)
+        self._B = np.ascontiguousarray(biped.B, dtype=float)
+        cp = contact.params
+        self._cpar = np.array([cp.k_normal, cp.c_normal, 1.0 / cp.damping_ramp, cp.k_tangent,
+                               cp.c_tangent, 1.0 / cp.v_stribeck, cp.v_stick])
+        self._k_anchor = np.full(2 * n, math.nan)
+        self._k_sliding = np.zeros(2 * n, dtype=np.bool_)
+        self._k_dir = np.zeros(2 * n)
+        self._zero_ext = np.zeros(NDOF)
+        self._shoe_x = np.ascontiguousarray(sole.shoe_x, dtype=float)
+        self._shoe_z = np.ascontiguousarray(sole.shoe_z, dtype=float)
+        self.set_heel_split(math.inf if heel_split_x is None else heel_split_x)
+        self._patch_key: tuple[object, ...] = ()
+        self._patches = np.zeros((0, 4))
+        self._mu0 = np.zeros(2)
+
+    def set_heel_split(self, heel_split_x: float) -> None:
+        """Shoe-frame x of the heel/forefoot split used by the compiled per-foot sums."""
+        self._heel_pt = (self._shoe_x < heel_split_x).astype(float)
+
+    def _floor_arrays(self) -> tuple[Array, Array]:
+        """The floor as the kernels' arrays (rebuilt when a patch is laid)."""
+        fl = self.floor
+        key = (fl.mu_static, fl.mu_dynamic, len(fl.patches))
+        if key != self._patch_key:
+            self._patch_key = key
+            self._mu0 = np.array([fl.mu_static, fl.mu_dynamic])
+            self._patches = np.array([[p.x_min, p.x_max, p.mu_static, p.mu_dynamic]
+                                      for p in fl.patches], dtype=float).reshape(-1, 4)
+        return self._mu0, self._patches
+
+    @property
+    def anchor(self) -> Array:
+        """Stick anchors (world x) of the sole points, NaN off the floor."""
+        return self._k_anchor.copy() if self.compiled else self.contact.anchor
+
+    @property
+    def sliding(self) -> NDArray[np.bool_]:
+        """Which sole points slide."""
+        return self._k_sliding.copy() if self.compiled else self.contact.sliding
 
     def prepare(self) -> Prepared:
         """Link-COM and sole kinematics of the current state (computed once per step)."""
+        if self.compiled:
+            return self._prepare_compiled()
         q = self.q
         u = np.cos(q[self._uidx] - self._ushift)      # [cos θ, sin θ] = cos([θ, θ - π/2])
         pa = self._all.evaluate_u(u, q, self.v)
@@ -139,6 +207,48 @@ class Integrator:
         return Prepared(com_points=pc, sole=ps, com=pa.pos[npts], com_vel=pa.vel[npts], u=u,
                         jac=jac[: 2 * npts])
 
+    def _prepare_compiled(self) -> Prepared:
+        kin = _kernels.kinematics(self.q, self.v, self._oa, self._ob, self._com_w,
+                                  self.n_sole)
+        npts = self._npts
+        pc = PointKinematics(pos=kin[:7, 0:2], vel=kin[:7, 2:4], jx=kin[:7, 6:13],
+                             jz=kin[:7, 13:20], acc_bias=kin[:7, 4:6])
+        ps = PointKinematics(pos=kin[7:npts, 0:2], vel=kin[7:npts, 2:4], jx=kin[7:npts, 6:13],
+                             jz=kin[7:npts, 13:20], acc_bias=kin[7:npts, 4:6])
+        row = kin[npts + 1]
+        return Prepared(com_points=pc, sole=ps, com=kin[npts, 0:2], com_vel=kin[npts, 2:4],
+                        kin=kin, ankle_x=(float(row[0]), float(row[1])))
+
+    def _step_compiled(self, tau: Array, kp: Array, kd: Array, q_ext: Array | None,
+                       prep: Prepared | None) -> StepResult:
+        h = self.dt
+        q, v = self.q, self.v
+        if prep is None or prep.kin is None:
+            prep = self._prepare_compiled()
+        assert prep.kin is not None
+        mu0, patches = self._floor_arrays()
+        state, cont = _kernels.implicit_step(
+            q, v, prep.kin, np.ascontiguousarray(tau, dtype=float),
+            np.ascontiguousarray(kp, dtype=float), np.ascontiguousarray(kd, dtype=float),
+            self._zero_ext if q_ext is None else np.ascontiguousarray(q_ext, dtype=float),
+            h, self._mass, self._inertia, self._B, self.n_sole, self._cpar, mu0, patches,
+            self._k_anchor, self._k_sliding, self._k_dir, self._shoe_x, self._shoe_z,
+            self._heel_pt)
+        accel = state[2]
+        if not math.isfinite(float(accel.sum())):
+            raise SimulationError("non-finite velocity update: reduce dt or contact stiffness")
+        self.v = state[0]
+        self.q = state[1]
+        if abs(self.q[1]) > 10.0:
+            raise SimulationError("state diverged (hip left the scene)")
+        cf = ContactForces(force=cont[:, 0:2], stiffness=cont[:, 2:4], damping=cont[:, 4:6],
+                           in_contact=cont[:, 6] > 0.5, sliding=cont[:, 7] > 0.5,
+                           mu_static=cont[:, 8], mu_dynamic=cont[:, 9])
+        load = state[3]
+        return StepResult(q=q, v=v, accel=accel, sole=prep.sole, contact=cf,
+                          applied=cont[:, 10:12], normal_load=(float(load[0]), float(load[1])),
+                          truth_sums=state[4:7])
+
     def step(self, tau: Array, kp: Array, kd: Array, q_ext: Array | None = None,
              prep: Prepared | None = None) -> StepResult:
         """Advance one step with joint torques ``tau`` (6,) from a PD law of gains kp, kd.
@@ -150,6 +260,8 @@ class Integrator:
             q_ext: optional extra generalized force (9,).
             prep: kinematics from :meth:`prepare` for the current state (computed if None).
         """
+        if self.compiled:
+            return self._step_compiled(tau, kp, kd, q_ext, prep)
         h = self.dt
         q, v = self.q, self.v
         if prep is None or prep.jac is None:

@@ -194,7 +194,8 @@ class TrialSummary:
 class Trial:
     """Runs a :class:`TrialConfig` and yields :class:`Frame` objects at the sample rate."""
 
-    def __init__(self, cfg: TrialConfig) -> None:
+    def __init__(self, cfg: TrialConfig, compiled: bool | None = None) -> None:
+        """Set up a trial; ``compiled`` selects the step kernels (None: the default, numba)."""
         err = cfg.validate()
         if err:
             raise ConfigError(err)
@@ -207,10 +208,12 @@ class Trial:
         gait = GaitParams(speed=cfg.speed, reaction_delay=cfg.reaction_delay,
                           reaction_gain=cfg.reaction_gain,
                           harness_max_force=cfg.harness_max_force)
-        self.walker = Walker(subj, self.sole, self.floor, gait, ContactParams(), cfg.dt)
+        self.walker = Walker(subj, self.sole, self.floor, gait, ContactParams(), cfg.dt,
+                             compiled=compiled)
         self.layout = ShoeSensorLayout.from_geometry(shoe, self.sole.shoe_x)
         split = 0.5 * (self.layout.heel_sensor[0] + self.layout.forefoot_sensor[0])
         self.truth = TruthTracker(TruthParams(), split)
+        self.walker.integrator.set_heel_split(split)
         self.imu_keys: list[tuple[str, str]] = []
         sensors: list[ImuSensor] = []
         for side in SIDES:
@@ -304,39 +307,35 @@ class Trial:
             t = step.t   # start of the step: its state, its forces, its acceleration
             res = step.result
             q = w.integrator.q
-            q_start = res.q.tolist()
             harness_sq += w.harness_force**2
             for side, kind in step.events:
                 if kind == "toe_off":
                     self._lay_patch(side)
-            forces = res.applied.ravel().tolist()
-            touch = res.contact.in_contact.tolist()
-            vx = None
             fz_total = 0.0
-            for i, side in enumerate(SIDES):
-                ft = feet[i]
-                lo = i * n
-                heel_z = float(res.sole.pos[lo, 1])
-                if not ft.in_contact and not any(touch[lo : lo + n]):
-                    # swing: nothing touches, nothing to integrate (fast path)
-                    ft.y_s = heel_z
-                    continue
-                if vx is None:
-                    vx = res.sole.vel[:, 0].tolist()
-                sums = self._foot_sums(forces, vx, lo, float(q_start[2 + FOOT[side]]))
-                fz_total += sums[7]
-                idx = lo + sums[8]
-                events += truth.update_foot_sums(
-                    side, t, cfg.dt, sums[0], sums[1], sums[2], sums[5], sums[4], sums[3],
-                    sums[6], sums[7], heel_z, float(res.contact.mu_static[idx]),
-                    float(res.contact.mu_dynamic[idx]))
-                w.slipping[side] = ft.slipping
+            if res.truth_sums is not None:
+                # compiled path: the step kernel computed _foot_sums of both feet
+                rows = res.truth_sums.tolist()
+                extra = rows[2]
+                for i, side in enumerate(SIDES):
+                    ft = feet[i]
+                    heel_z = extra[2 + i]
+                    if not ft.in_contact and not extra[i]:
+                        ft.y_s = heel_z
+                        continue
+                    sums = rows[i]
+                    fz_total += sums[7]
+                    events += truth.update_foot_sums(
+                        side, t, cfg.dt, sums[0], sums[1], sums[2], sums[5], sums[4],
+                        sums[3], sums[6], sums[7], heel_z, extra[4 + 2 * i], extra[5 + 2 * i])
+                    w.slipping[side] = ft.slipping
+                zmp_num = extra[8]
+            else:
+                zmp_num, fz_total = self._truth_python(res, feet, t, events)
             phase = truth.update_phase(t, float(q[1]), float(q[2 + HAT]), leg)
             if feet[0].in_contact and feet[1].in_contact:
                 ds_count += 1
             if k % every == 0:
-                zmp = (float(np.dot(res.applied[:, 1], res.sole.pos[:, 0])) / fz_total
-                       if fz_total > 1.0 else math.nan)
+                zmp = zmp_num / fz_total if fz_total > 1.0 else math.nan
                 rec.add(t, res, w.last_prep.com, w.last_prep.com_vel, zmp, phase, feet, events)
                 events = []
                 if rec.full:
@@ -351,6 +350,45 @@ class Trial:
                 break
         if rec.count:
             yield self._sense(rec.take(), every * cfg.dt)
+        self._summarise(t, k, ds_count, speed_x0, harness_sq, feet)
+
+    def _truth_python(self, res: Any, feet: list[FootTruth], t: float,
+                      events: list[Event]) -> tuple[float, float]:
+        """Per-step ground truth from the step result (reference path; appends to events).
+
+        Returns ``(Σ F_z x_world, Σ F_z world)`` over the feet touching the floor.
+        """
+        w, truth, n, cfg = self.walker, self.truth, self.walker.n, self.cfg
+        q_start = res.q.tolist()
+        forces = res.applied.ravel().tolist()
+        touch = res.contact.in_contact.tolist()
+        vx = None
+        fz_total = 0.0
+        for i, side in enumerate(SIDES):
+            ft = feet[i]
+            lo = i * n
+            heel_z = float(res.sole.pos[lo, 1])
+            if not ft.in_contact and not any(touch[lo : lo + n]):
+                # swing: nothing touches, nothing to integrate (fast path)
+                ft.y_s = heel_z
+                continue
+            if vx is None:
+                vx = res.sole.vel[:, 0].tolist()
+            sums = self._foot_sums(forces, vx, lo, float(q_start[2 + FOOT[side]]))
+            fz_total += sums[7]
+            idx = lo + sums[8]
+            events += truth.update_foot_sums(
+                side, t, cfg.dt, sums[0], sums[1], sums[2], sums[5], sums[4], sums[3],
+                sums[6], sums[7], heel_z, float(res.contact.mu_static[idx]),
+                float(res.contact.mu_dynamic[idx]))
+            w.slipping[side] = ft.slipping
+        zmp_num = (float(np.dot(res.applied[:, 1], res.sole.pos[:, 0])) if fz_total > 1.0
+                   else 0.0)
+        return zmp_num, fz_total
+
+    def _summarise(self, t: float, k: int, ds_count: int, speed_x0: float, harness_sq: float,
+                   feet: list[FootTruth]) -> None:
+        cfg, w, truth = self.cfg, self.walker, self.truth
         s = self.summary
         s.duration = t + cfg.dt
         s.fell = truth.fallen_at >= 0.0

@@ -33,14 +33,16 @@ class Walker:
 
     def __init__(self, subject: Subject, sole: SoleGeometry, floor: Floor,
                  gait: GaitParams, contact: ContactParams | None = None,
-                 dt: float = 0.001, ref: GaitReference | None = None) -> None:
+                 dt: float = 0.001, ref: GaitReference | None = None,
+                 compiled: bool | None = None) -> None:
         self.biped = PlanarBiped(subject)
         self.sole = sole
         self.ref = ref or GaitReference.load()
         self.controller = GaitController(self.ref, gait, subject.leg_length, subject.mass)
         n = sole.local.shape[0]
         self.integrator = Integrator(self.biped, sole, floor,
-                                     PointContact(2 * n, contact or ContactParams()), dt)
+                                     PointContact(2 * n, contact or ContactParams()), dt,
+                                     compiled)
         self.n = n
         self.t = 0.0
         self.normal_load = {"left": 0.0, "right": 0.0}
@@ -113,16 +115,28 @@ class Walker:
         prep = integ.prepare()
         self.last_prep = prep
         com, com_vel = prep.com, prep.com_vel
-        ankles = prep.sole.pos
-        ankle_x = {"left": float(np.mean(ankles[: self.n, 0])),
-                   "right": float(np.mean(ankles[self.n :, 0]))}
-        events = self.controller.update_events(self.t, self.normal_load, self.slipping)
-        tau, kp, kd = self.controller.torques(self.t, q, v, com, com_vel, ankle_x,
-                                              self.normal_load)
+        if prep.ankle_x is not None:
+            # compiled path: the kernels' controller and step
+            events = self.controller.update_events(self.t, self.normal_load, self.slipping)
+            out = self.controller.torques_compiled(
+                self.t, q, v, com, com_vel, prep.ankle_x,
+                (self.normal_load["left"], self.normal_load["right"]))
+            tau, kp, kd = out[0], out[1], out[2]
+        else:
+            ankles = prep.sole.pos
+            ankle_x = {"left": float(np.mean(ankles[: self.n, 0])),
+                       "right": float(np.mean(ankles[self.n :, 0]))}
+            events = self.controller.update_events(self.t, self.normal_load, self.slipping)
+            tau, kp, kd = self.controller.torques(self.t, q, v, com, com_vel, ankle_x,
+                                                  self.normal_load)
         q_ext = self.harness(q, v)
         res = integ.step(tau, kp, kd, q_ext, prep)
-        fz = res.applied[:, 1]
-        self.normal_load = {"left": float(fz[: self.n].sum()), "right": float(fz[self.n :].sum())}
+        if res.normal_load is not None:
+            self.normal_load = {"left": res.normal_load[0], "right": res.normal_load[1]}
+        else:
+            fz = res.applied[:, 1]
+            self.normal_load = {"left": float(fz[: self.n].sum()),
+                                "right": float(fz[self.n :].sum())}
         t = self.t
         self.t += integ.dt
         return WalkerStep(t=t, result=res, tau=tau, events=events)
