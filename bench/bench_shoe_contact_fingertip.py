@@ -8,6 +8,12 @@ peak once sliding). Plots go to --out (default /tmp/shoe_contact_bench).
 
     python bench/bench_shoe_contact_fingertip.py [--duration 6] [--v-s 0.002] [--out DIR]
     python bench/bench_shoe_contact_fingertip.py --compare [--duration 4]
+    python bench/bench_shoe_contact_fingertip.py --readings [--duration 12]
+
+--readings runs the Table 3.1/3.2 readings of issue 5 session 3 (docs/shoe_contact.md,
+"Table 3.2 read again") with the second-order compiled scheme and prints, per reading, the
+transient / steady cycles against the seed, the ring order (Fig. 3.6) and the profile shapes
+(Fig. 3.8).
 
 --compare integrates the same network with an independent fine explicit scheme (symplectic
 Euler, exact bristle update, dt 2e-6 and 4e-6 s) and prints, for the LuGre integrators of
@@ -54,6 +60,13 @@ def main() -> None:
                     help="[kg/m^3] rubber density: sets the beam tip mass m = rho a^2 h and "
                          "with it sigma1 = 2 sqrt(sigma0 m)")
     ap.add_argument("--sigma2", type=float, default=None, help="[N s/m] total sigma2")
+    ap.add_argument("--scheme", choices=("verlet", "exponential"), default=None,
+                    help="integrator (default verlet: lugre_verlet, compiled, second order)")
+    ap.add_argument("--sigma1-decay-velocity", type=float, default=None,
+                    help="[m/s] v_d of sigma1(v) = sigma1 exp(-(v/v_d)^2) (Olsson et al. 1998)")
+    ap.add_argument("--k-total", type=float, default=None, help="[N/m] total bending k_b")
+    ap.add_argument("--readings", action="store_true",
+                    help="the Table 3.2 readings of session 3 side by side (see above)")
     ap.add_argument("--lumped-study", action="store_true",
                     help="single-mass LuGre stick-slip against k, sigma2 and the mass")
     args = ap.parse_args()
@@ -62,11 +75,20 @@ def main() -> None:
         setup.density = args.density
     if args.sigma2 is not None:
         setup.sigma2_total = args.sigma2
+    if args.scheme is not None:
+        setup.scheme = args.scheme
+    if args.sigma1_decay_velocity is not None:
+        setup.sigma1_decay_velocity = args.sigma1_decay_velocity
+    if args.k_total is not None:
+        setup.k_total = args.k_total
     if args.lumped_study:
         _lumped_study(setup)
         return
     if args.compare:
         _compare(setup, args.duration if args.duration != 6.0 else 4.0)
+        return
+    if args.readings:
+        _readings(args.duration if args.duration != 6.0 else 12.0)
         return
     if args.v_s is not None:
         setup.v_s = args.v_s
@@ -77,7 +99,8 @@ def main() -> None:
     if args.youngs_modulus is not None:
         setup.youngs_modulus = args.youngs_modulus
     run = run_fingertip(setup, args.duration, sample=0.01, profile_every=0.02)
-    print(f"fingertip: {run.x.size} beams (a = {setup.beam_side * 1e3:.0f} mm, r = "
+    print(f"fingertip ({setup.scheme} scheme, load average {os.getloadavg()[0]:.1f}): "
+          f"{run.x.size} beams (a = {setup.beam_side * 1e3:.0f} mm, r = "
           f"{setup.contact_radius * 1e3:.0f} mm), F_z = {setup.normal_force:.0f} N, "
           f"s_dot = {setup.sliding_velocity * 1e3:.2f} mm/s, v_s = {setup.v_s} m/s, "
           f"sigma2 = {setup.sigma2_total} N s/m, E = {setup.youngs_modulus:.0e} Pa, "
@@ -129,6 +152,74 @@ def main() -> None:
           f"profiles before it, in {100 * np.mean(after) if after else float('nan'):.0f} % "
           f"of those after (Fig. 3.8: double -> central peak)")
     _plots(args.out, run, setup, cyc.peak_times)
+
+
+def _readings(duration: float) -> None:
+    """Session-3 readings of the garbled Table 3.1/3.2 values (docs: "Table 3.2 read again")."""
+    import dataclasses
+
+    base = FingertipSetup()
+    # k_b such that k_b in series with sigma0 is the measured stick slope 7.38e4 N/m
+    k_series = 1.0 / (1.0 / base.k_total - 1.0 / base.sigma0_total)
+    readings = (
+        ("R0 literal: E 2 MPa, k_b 7.38e4, sigma1 2 sqrt(sigma0 m) const", base),
+        ("R1 E = 2e5 Pa (Table 3.1 value taken in Pa)", dataclasses.replace(
+            base, youngs_modulus=2e5)),
+        ("R2 k_b in series with sigma0 = 7.38e4 N/m (k_b 7.97e4)", dataclasses.replace(
+            base, k_total=k_series)),
+        ("R3 Olsson sigma1(v), v_d = v_s", dataclasses.replace(
+            base, sigma1_decay_velocity=base.v_s)),
+        ("R4 Olsson sigma1(v), v_d = 0.2 v_s", dataclasses.replace(
+            base, sigma1_decay_velocity=0.2 * base.v_s)),
+        ("R5 R1 + R2", dataclasses.replace(base, youngs_modulus=2e5, k_total=k_series)),
+        ("R6 v_s = 0.04, sigma2 = 0.002 (swapped columns)", dataclasses.replace(
+            base, v_s=0.04, sigma2_total=0.002)),
+    )
+    print(f"fingertip readings, {duration:g} s each, verlet scheme; seed transient 6.5 N / "
+          f"0.145 s, steady 8 N / 0.175 s (20 %: 5.2-7.8 N / 0.116-0.174 s and 6.4-9.6 N / "
+          f"0.14-0.21 s); load average {os.getloadavg()[0]:.1f}")
+    for label, setup in readings:
+        run = run_fingertip(setup, duration, sample=0.01, profile_every=0.02)
+        print(f"{label}  [CPU {run.cpu_seconds:.1f} s, {duration / run.cpu_seconds:.1f}x]")
+        for line in _summary(run, setup):
+            print("    " + line)
+
+
+def _summary(run, setup: FingertipSetup) -> list[str]:  # type: ignore[no-untyped-def]
+    """Cycles (transient = first 3, steady = last 3), ring order, profile shapes."""
+    out = []
+    cyc = stick_slip_cycles(run.t, run.friction, min_drop=0.5)
+    n = cyc.amplitudes.size
+    if n >= 2:
+        k = min(3, n)
+        for name, sl in (("transient", slice(0, k)), ("steady", slice(n - k, n))):
+            amp = float(np.median(cyc.amplitudes[sl]))
+            per = float(np.median(cyc.periods[sl]))
+            sa, sp = SEED[name]
+            out.append(f"{name:9s} (t {cyc.peak_times[sl][0]:5.2f}-{cyc.peak_times[sl][-1]:5.2f}"
+                       f" s): {amp:5.2f} N ({_pct(amp, sa)}), {per:.3f} s ({_pct(per, sp)})")
+    else:
+        out.append(f"no stick-slip: friction levels off at {run.friction[-50:].mean():.1f} N "
+                   f"(peak {run.friction.max():.1f} N)")
+    r = np.hypot(run.x, run.y) / setup.contact_radius
+    onset = {}
+    for name, mask in (("outer", r > 0.7), ("middle", (r >= 0.4) & (r <= 0.7)),
+                       ("inner", r < 0.4)):
+        hit = np.flatnonzero(run.slid_maps[:, mask].mean(axis=1) >= 0.5)
+        onset[name] = float(run.profile_t[hit[0]]) if hit.size else float("nan")
+    whole = np.flatnonzero(run.slid_maps.mean(axis=1) >= 0.999)
+    t_whole = float(run.profile_t[whole[0]]) if whole.size else float("nan")
+    before = [is_double_peak(run.profile_x, p) for p, t in zip(run.profiles, run.profile_t,
+                                                                strict=True)
+              if 0.2 < t < (t_whole if np.isfinite(t_whole) else np.inf)]
+    after = [is_double_peak(run.profile_x, p) for p, t in zip(run.profiles, run.profile_t,
+                                                               strict=True)
+             if np.isfinite(t_whole) and t > t_whole + 1.0]
+    out.append("Fig. 3.6 ring slid: " + ", ".join(f"{k} {v:.2f} s" for k, v in onset.items())
+               + f", whole patch {t_whole:.2f} s; Fig. 3.8 double peak "
+               f"{100 * np.mean(before) if before else float('nan'):.0f} % before, "
+               f"{100 * np.mean(after) if after else float('nan'):.0f} % after")
+    return out
 
 
 def _explicit_reference(setup: FingertipSetup, duration: float, dt: float) -> np.ndarray:

@@ -32,8 +32,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import find_peaks
 
+from shoe_contact.core.errors import ModelParameterError
 from shoe_contact.core.geometry import BeamGrid, FloatArray, spring_stiffness
 from shoe_contact.core.lugre import LugreNetwork, LugreParams
+from shoe_contact.core.lugre_verlet import VerletLugreNetwork
 
 #: Fig. 3.4 fit, f(x, y) = p0 + p2 (x^2 + y^2) + p4 (x^4 + y^4) + p22 x^2 y^2, x, y in mm
 LOAD_POLY = {"p0": 0.8680, "p2": -0.0198, "p22": 2.2498e-4, "p4": 1.1251e-4}
@@ -61,6 +63,13 @@ class FingertipSetup:
     h_max: float = 1e-3
     fast_step_factor: float = 0.15
     fast_velocity: float = 4e-4  # [m/s] 0.2 v_s
+    #: integrator of ``run_fingertip``: "verlet" (lugre_verlet, second order, compiled;
+    #: converged at its stability-limited step) or "exponential" (lugre.LugreNetwork)
+    scheme: str = "verlet"
+    step_factor: float = 0.75  # verlet: h = step_factor * 2 / omega_max
+    #: v_d of the dissipative sigma1(v) = sigma1 exp(-(v/v_d)^2) (Olsson et al. 1998);
+    #: None = the seed's constant sigma1 = 2 sqrt(sigma0 m) (verlet scheme only)
+    sigma1_decay_velocity: float | None = None
 
     def grid(self) -> BeamGrid:
         """Beams of the circular patch."""
@@ -96,6 +105,19 @@ class FingertipSetup:
                            fast_velocity=self.fast_velocity)
         return net, x, y
 
+    def build_network(self) -> tuple[LugreNetwork | VerletLugreNetwork, FloatArray, FloatArray]:
+        """The network of ``scheme`` at rest and the beam centres x, y."""
+        net, x, y = self.build()
+        if self.scheme == "exponential":
+            if self.sigma1_decay_velocity is not None:
+                raise ModelParameterError("sigma1_decay_velocity needs scheme 'verlet'")
+            return net, x, y
+        if self.scheme != "verlet":
+            raise ModelParameterError(
+                f"scheme must be 'verlet' or 'exponential', got {self.scheme!r}")
+        return (VerletLugreNetwork(net.K, net.p, net.f_z, step_factor=self.step_factor,
+                                   sigma1_decay_velocity=self.sigma1_decay_velocity), x, y)
+
 
 @dataclass
 class FingertipRun:
@@ -130,7 +152,7 @@ def run_fingertip(
     """
     import time as _time
 
-    net, x, y = setup.build()
+    net, x, y = setup.build_network()
     sd = np.array([setup.sliding_velocity, 0.0])
     centre = np.abs(y) <= 0.5 * setup.beam_side + 1e-12
     order = np.argsort(x[centre])

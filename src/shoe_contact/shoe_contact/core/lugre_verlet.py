@@ -1,0 +1,390 @@
+"""Second-order explicit integrator of the LuGre/beam network, compiled with numba (issue 5 s3).
+
+Same model as :mod:`shoe_contact.core.lugre` (seed (3.1)-(3.9), Algorithm 2): beam i has tip
+displacement u_i, velocity v_i and bristle deflection z_i (2D), tip mass m, and feels
+
+* bending (3.3) and neighbour springs (3.4)-(3.6): F_s = -k_b (u_i - s) - (K u)_i;
+* LuGre friction (3.7)-(3.8): ż = v - c z, c_i = σ0^i |v_i| / (g(|v_i|) f_z^i),
+  f_f = σ0 z + σ1 ż + σ2 v = (σ0 - σ1 c) z + (σ1 + σ2) v;
+* motion (3.1): m v̇ = F_s - f_f.
+
+Optionally σ1 falls with the speed, σ1(v) = σ1 exp(-(|v| / v_d)^2) (the dissipative LuGre
+variant of Olsson et al. 1998; ``sigma1_decay_velocity`` = v_d, None = the seed's constant σ1).
+
+One step h ("kick-drift-kick" with the damping split trapezoidally; c frozen at the mid-step
+speed for the bristle):
+
+1. v* = v + h/(2m) (F_s(u, s) - f_f(v, z))                      (explicit half kick)
+2. c* = c(|v*|): u' = u + h v*, z' = e^{-c* h} z + (1 - e^{-c* h}) / c* v*   ((3.7a) exact
+   for frozen c and v; keeps |z| <= μ_S f_z / σ0 like the exact flow), s' = s + h ṡ
+3. v' = [v* + h/(2m) (F_s(u', s') - (σ0 - σ1 c*) z')] / (1 + h (σ1 + σ2) / (2m))
+                                                                 (implicit half kick)
+
+For the linear part this is Störmer-Verlet for the springs and the trapezoidal rule for the
+damping (second order, one evaluation of K u per step). The velocity-dependent rate c enters
+the end kick at its mid-step value c*, which leaves a first-order term with a small constant
+(4-beam test patch sliding at 0.02 m/s: max friction error 6e-6 of the friction at
+h/4 = 0.2 * 2 / ω_max, halving with the step). The scheme is stable for h ω_max < 2 with
+ω_max^2 = (k_b + σ0 + λ_max(K)) / m. The step is chosen from the stiffness and the mass,
+h = ``step_factor`` * 2 / ω_max (0.75 by default), and made at most (σ1 + σ2) h / m <= 1 so
+that the explicit half of the damping stays monotone. The friction impulse of a step is the
+trapezoid h (f_f(start) + f_f(end)) / 2.
+
+Why this matters here: the symplectic-Euler reference of the previous sessions converged
+only to first order with a large constant (fingertip cycle period 0.54 / 0.51 / 0.50 s at
+dt 4 / 2 / 1 µs), because the stiff linear damping σ1 (σ1/m = 2.3e4 1/s) was evaluated at
+the old velocity. With the trapezoidal damping and the mid-step rate the same cycle is
+converged at h = 2.4e-5 s (docs/shoe_contact.md, "Compiled integrator").
+
+:func:`advance_reference` is the numpy formulation (vectorized, K applied as a sparse matrix);
+:func:`_advance_kernel` computes the same steps with scalar loops that numba compiles
+(``@numba.njit(cache=True)``), with K applied edge by edge (:func:`spring_edges`).
+``test_contact_lugre_verlet.py`` checks the kernel against the reference.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+import numba
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from shoe_contact.core.errors import ModelParameterError
+from shoe_contact.core.geometry import BoolArray, FloatArray, IntArray
+from shoe_contact.core.lugre import LugreParams, classify_stick_slip
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _njit(fn: F) -> F:
+    """``numba.njit(cache=True)`` with the function's own type for mypy."""
+    return cast(F, numba.njit(cache=True, fastmath=True)(fn))
+
+
+def spring_edges(stiffness: sp.spmatrix) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
+    """Split the 2N x 2N spring operator K into springs and a residual diagonal.
+
+    K u at beam b = R_b u_b + Σ_j C_bj (u_b - u_j) with C_bj = -K_bj (the 2x2 off-diagonal
+    block of the pair) and R_b = K_bb - Σ_j C_bj (zero for a pure spring network).
+
+    Returns:
+        i, j: (E,) beams of every pair (i < j); c: (E, 3) [C_xx, C_xy, C_yy];
+        r: (N, 3) residual diagonal blocks [R_xx, R_xy, R_yy].
+    """
+    k = sp.coo_matrix(stiffness)
+    n = k.shape[0] // 2
+    bi, bj = k.row // 2, k.col // 2
+    comp = 2 * (k.row % 2) + (k.col % 2)  # 0 xx, 1 xy, 2 yx, 3 yy
+    blocks: dict[tuple[int, int], FloatArray] = {}
+    for a, b, q, val in zip(bi.tolist(), bj.tolist(), comp.tolist(), k.data.tolist(),
+                            strict=True):
+        blk = blocks.setdefault((a, b), np.zeros(4))
+        blk[q] += val
+    pairs = sorted(key for key in blocks if key[0] < key[1])
+    i = np.array([p[0] for p in pairs], dtype=np.int64)
+    j = np.array([p[1] for p in pairs], dtype=np.int64)
+    c = np.zeros((len(pairs), 3))
+    for e, key in enumerate(pairs):
+        blk = -blocks[key]
+        c[e] = (blk[0], 0.5 * (blk[1] + blk[2]), blk[3])
+    r = np.zeros((n, 3))
+    for b in range(n):
+        d = blocks.get((b, b))
+        if d is not None:
+            r[b] = (d[0], 0.5 * (d[1] + d[2]), d[3])
+    np.add.at(r, i, -c)
+    np.add.at(r, j, -c)
+    r[np.abs(r) < 1e-9 * max(float(np.abs(c).max()) if c.size else 0.0, 1e-300)] = 0.0
+    return i, j, c, r
+
+
+@_njit
+def _spring_force(u: FloatArray, s_x: float, s_y: float, k_b: float, ei: IntArray,
+                  ej: IntArray, ec: FloatArray, rd: FloatArray, out: FloatArray) -> None:
+    """Write -k_b (u - s) - K u into ``out`` (K as :func:`spring_edges` splits it)."""
+    n = rd.shape[0]
+    for b in range(n):
+        ux = u[2 * b]
+        uy = u[2 * b + 1]
+        out[2 * b] = -k_b * (ux - s_x) - (rd[b, 0] * ux + rd[b, 1] * uy)
+        out[2 * b + 1] = -k_b * (uy - s_y) - (rd[b, 1] * ux + rd[b, 2] * uy)
+    for e in range(ei.shape[0]):
+        a = ei[e]
+        b = ej[e]
+        dx = u[2 * a] - u[2 * b]
+        dy = u[2 * a + 1] - u[2 * b + 1]
+        fx = ec[e, 0] * dx + ec[e, 1] * dy
+        fy = ec[e, 1] * dx + ec[e, 2] * dy
+        out[2 * a] -= fx
+        out[2 * a + 1] -= fy
+        out[2 * b] += fx
+        out[2 * b + 1] += fy
+
+
+@_njit
+def _advance_kernel(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
+                    s_dot: FloatArray, h: float, steps: int, ei: IntArray, ej: IntArray,
+                    ec: FloatArray, rd: FloatArray, f_z: FloatArray, params: FloatArray,
+                    impulse: FloatArray) -> None:
+    """``steps`` steps of the module's scheme, in place (u, v, z, s, impulse).
+
+    ``params`` = [m, k_b, σ0, σ1, σ2, μ_S, μ_C, v_s, α, v_d] (v_d <= 0: constant σ1).
+    """
+    m, k_b, s0, s1, s2, mu_s, mu_c, v_s, alpha, v_d = (
+        params[0], params[1], params[2], params[3], params[4], params[5], params[6],
+        params[7], params[8], params[9])
+    n = f_z.shape[0]
+    h2m = 0.5 * h / m
+    dmu = mu_s - mu_c
+    fs = np.empty(2 * n)
+    c_mid = np.empty(n)
+    s1_mid = np.empty(n)
+    _spring_force(u, s[0], s[1], k_b, ei, ej, ec, rd, fs)
+    for _ in range(steps):
+        for b in range(n):
+            vx = v[2 * b]
+            vy = v[2 * b + 1]
+            speed = math.sqrt(vx * vx + vy * vy)
+            r = speed / v_s
+            g = mu_c + dmu * math.exp(-(r * r if alpha == 2.0 else r**alpha))
+            c = s0 * speed / (g * f_z[b])
+            s1b = s1
+            if v_d > 0.0:
+                q = speed / v_d
+                s1b = s1 * math.exp(-q * q)
+            kz = s0 - s1b * c
+            kv = s1b + s2
+            fx = kz * z[2 * b] + kv * vx
+            fy = kz * z[2 * b + 1] + kv * vy
+            impulse[b, 0] += 0.5 * h * fx
+            impulse[b, 1] += 0.5 * h * fy
+            vx += h2m * (fs[2 * b] - fx)
+            vy += h2m * (fs[2 * b + 1] - fy)
+            v[2 * b] = vx
+            v[2 * b + 1] = vy
+            speed = math.sqrt(vx * vx + vy * vy)
+            r = speed / v_s
+            g = mu_c + dmu * math.exp(-(r * r if alpha == 2.0 else r**alpha))
+            c = s0 * speed / (g * f_z[b])
+            ch = c * h
+            a = math.exp(-ch)
+            phi = (1.0 - a) / c if ch > 1e-9 else h * (1.0 - 0.5 * ch)
+            c_mid[b] = c
+            if v_d > 0.0:
+                q = speed / v_d
+                s1_mid[b] = s1 * math.exp(-q * q)
+            else:
+                s1_mid[b] = s1
+            u[2 * b] += h * vx
+            u[2 * b + 1] += h * vy
+            z[2 * b] = a * z[2 * b] + phi * vx
+            z[2 * b + 1] = a * z[2 * b + 1] + phi * vy
+        s[0] += h * s_dot[0]
+        s[1] += h * s_dot[1]
+        _spring_force(u, s[0], s[1], k_b, ei, ej, ec, rd, fs)
+        for b in range(n):
+            s1b = s1_mid[b]
+            kz = s0 - s1b * c_mid[b]
+            kv = s1b + s2
+            den = 1.0 / (1.0 + h2m * kv)
+            vx = (v[2 * b] + h2m * (fs[2 * b] - kz * z[2 * b])) * den
+            vy = (v[2 * b + 1] + h2m * (fs[2 * b + 1] - kz * z[2 * b + 1])) * den
+            v[2 * b] = vx
+            v[2 * b + 1] = vy
+            impulse[b, 0] += 0.5 * h * (kz * z[2 * b] + kv * vx)
+            impulse[b, 1] += 0.5 * h * (kz * z[2 * b + 1] + kv * vy)
+
+
+def _rate_and_damping(v: FloatArray, f_z: FloatArray, p: LugreParams,
+                      v_d: float) -> tuple[FloatArray, FloatArray]:
+    """Per-beam bristle rate c = σ0 |v| / (g f_z) and σ1(|v|) (numpy)."""
+    speed = np.hypot(v[:, 0], v[:, 1])
+    g = p.mu_c + (p.mu_s - p.mu_c) * np.exp(-((speed / p.v_s) ** p.alpha))
+    c = p.sigma0 * speed / (g * f_z)
+    s1 = p.sigma1 * np.exp(-((speed / v_d) ** 2)) if v_d > 0.0 else np.full(speed.shape,
+                                                                               p.sigma1)
+    return c, s1
+
+
+def advance_reference(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
+                      s_dot: FloatArray, h: float, steps: int, stiffness: sp.spmatrix,
+                      f_z: FloatArray, p: LugreParams, v_d: float,
+                      impulse: FloatArray) -> None:
+    """The numpy formulation of :func:`_advance_kernel` (same steps, in place).
+
+    Arrays are (N, 2) except s, s_dot (2,); K is applied as a sparse matrix.
+    """
+    m = p.mass
+    h2m = 0.5 * h / m
+    k = sp.csr_matrix(stiffness)
+
+    def spring(uu: FloatArray, ss: FloatArray) -> FloatArray:
+        out: FloatArray = -p.k_b * (uu - ss[None, :]) - (k @ uu.ravel()).reshape(-1, 2)
+        return out
+
+    fs = spring(u, s)
+    for _ in range(steps):
+        c, s1 = _rate_and_damping(v, f_z, p, v_d)
+        f_a = (p.sigma0 - s1 * c)[:, None] * z + (s1 + p.sigma2)[:, None] * v
+        v += h2m * (fs - f_a)
+        c, s1 = _rate_and_damping(v, f_z, p, v_d)
+        ch = c * h
+        a = np.exp(-ch)
+        phi = np.where(ch > 1e-9, (1.0 - a) / np.maximum(c, 1e-300), h * (1.0 - 0.5 * ch))
+        u += h * v
+        z *= a[:, None]
+        z += phi[:, None] * v
+        s += h * s_dot
+        fs = spring(u, s)
+        kz = (p.sigma0 - s1 * c)[:, None]
+        kv = (s1 + p.sigma2)[:, None]
+        v[:] = (v + h2m * (fs - kz * z)) / (1.0 + h2m * kv)
+        impulse += 0.5 * h * (f_a + kz * z + kv * v)
+
+
+def max_spring_eigenvalue(stiffness: sp.spmatrix) -> float:
+    """λ_max of the (symmetric, positive semidefinite) spring operator K."""
+    k = sp.csr_matrix(stiffness)
+    if k.shape[0] == 0 or k.nnz == 0:
+        return 0.0
+    if k.shape[0] <= 800:
+        return float(np.linalg.eigvalsh(k.toarray())[-1])
+    return float(spla.eigsh(k, k=1, which="LA", return_eigenvectors=False)[0])
+
+
+class VerletLugreNetwork:
+    """Algorithm 2 with the second-order explicit scheme of this module.
+
+    Exposes the attributes of :class:`shoe_contact.core.lugre.LugreNetwork` that the
+    fingertip run and the estimator read (u, v, z, s, time, friction, friction_prev,
+    impulse, f_z, p, n, K, advance, take_impulse, slipping, total_friction, deformation).
+    """
+
+    def __init__(
+        self,
+        stiffness: sp.spmatrix,
+        params: LugreParams,
+        f_z: FloatArray,
+        step_factor: float = 0.75,
+        sigma1_decay_velocity: float | None = None,
+        compiled: bool = True,
+    ) -> None:
+        """Create the network at rest.
+
+        Args:
+            stiffness: 2N x 2N spring operator built with ``params.k_e``.
+            params: per-beam parameters.
+            f_z: (N,) [N] normal load of every beam (> 0).
+            step_factor: h = step_factor * 2 / ω_max, in (0, 0.95].
+            sigma1_decay_velocity: v_d [m/s] of σ1(v) = σ1 exp(-(v/v_d)^2); None: constant σ1.
+            compiled: numba kernel (True) or the numpy reference (False).
+
+        Raises:
+            ModelParameterError: invalid parameters, step factor or v_d.
+        """
+        err = params.validate()
+        if err:
+            raise ModelParameterError(err)
+        if not 0.0 < step_factor <= 0.95:
+            raise ModelParameterError(f"step_factor must be in (0, 0.95], got {step_factor}")
+        v_d = 0.0 if sigma1_decay_velocity is None else float(sigma1_decay_velocity)
+        if sigma1_decay_velocity is not None and not (np.isfinite(v_d) and v_d > 0.0):
+            raise ModelParameterError(
+                f"sigma1_decay_velocity must be > 0 m/s or None, got {sigma1_decay_velocity}")
+        self.p = params
+        self.K = sp.csr_matrix(stiffness)
+        self.n = self.K.shape[0] // 2
+        self.v_d = v_d
+        self.compiled = compiled
+        self._ei, self._ej, self._ec, self._rd = spring_edges(self.K)
+        self.f_z = np.zeros(self.n)
+        self.set_normal_load(f_z)
+        self.u = np.zeros((self.n, 2))
+        self.v = np.zeros((self.n, 2))
+        self.z = np.zeros((self.n, 2))
+        self.s = np.zeros(2)
+        self.time = 0.0
+        self.friction = np.zeros((self.n, 2))
+        self.friction_prev = np.zeros((self.n, 2))
+        self.impulse = np.zeros((self.n, 2))
+        p = params
+        self.lambda_max = max_spring_eigenvalue(self.K)
+        self.omega_max = float(np.sqrt((p.k_b + p.sigma0 + self.lambda_max) / p.mass))
+        self.h_max = min(2.0 * step_factor / self.omega_max, p.mass / (p.sigma1 + p.sigma2))
+        self._params = np.array([p.mass, p.k_b, p.sigma0, p.sigma1, p.sigma2, p.mu_s, p.mu_c,
+                                 p.v_s, p.alpha, v_d])
+
+    def set_normal_load(self, f_z: FloatArray) -> None:
+        """Update the per-beam normal load (floored at a tiny positive value)."""
+        f = np.asarray(f_z, dtype=float)
+        if f.shape != (self.n,) or not np.all(np.isfinite(f)):
+            raise ModelParameterError(f"need {self.n} finite normal loads")
+        self.f_z = np.maximum(f, 1e-9 * max(float(np.max(f)) if f.size else 0.0, 1e-9))
+
+    def advance(self, duration: float, s_dot: FloatArray, max_steps: int | None = None) -> int:
+        """Integrate ``duration`` seconds in equal steps <= h_max; returns the step count.
+
+        ``max_steps`` bounds the work (steps then exceed h_max; the scheme becomes unstable
+        beyond 2 / ω_max, so only use it with a duration / max_steps below that).
+        """
+        if duration <= 0.0:
+            return 0
+        steps = max(1, math.ceil(duration / self.h_max - 1e-9))
+        if max_steps is not None:
+            steps = min(steps, max(1, int(max_steps)))
+        h = duration / steps
+        sd = np.asarray(s_dot, dtype=float).reshape(2)
+        if self.compiled:
+            u = self.u.reshape(-1)
+            v = self.v.reshape(-1)
+            z = self.z.reshape(-1)
+            _advance_kernel(u, v, z, self.s, sd, h, steps, self._ei, self._ej, self._ec,
+                            self._rd, self.f_z, self._params, self.impulse)
+        else:
+            advance_reference(self.u, self.v, self.z, self.s, sd, h, steps, self.K, self.f_z,
+                              self.p, self.v_d, self.impulse)
+        self.time += duration
+        self.friction_prev = self.friction
+        self.friction = self._friction()
+        return steps
+
+    def _friction(self) -> FloatArray:
+        """f_f of (3.7b) at the current state."""
+        c, s1 = _rate_and_damping(self.v, self.f_z, self.p, self.v_d)
+        out: FloatArray = ((self.p.sigma0 - s1 * c)[:, None] * self.z
+                           + (s1 + self.p.sigma2)[:, None] * self.v)
+        return out
+
+    def take_impulse(self) -> FloatArray:
+        """Return ∫ f_f dt per beam since the last call and reset it."""
+        out = self.impulse
+        self.impulse = np.zeros((self.n, 2))
+        return out
+
+    def slipping(self) -> BoolArray:
+        """Per-beam slip state by Remark 3.1 (between the last two ``advance`` calls)."""
+        return classify_stick_slip(self.friction, self.friction_prev, self.f_z, self.p.mu_c)
+
+    @property
+    def total_friction(self) -> FloatArray:
+        """[N] Σ f_f^i."""
+        out: FloatArray = self.friction.sum(axis=0)
+        return out
+
+    @property
+    def deformation(self) -> FloatArray:
+        """[m] bending deflection l_i = u_i - s of every beam."""
+        out: FloatArray = self.u - self.s[None, :]
+        return out
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the kernel on a two-beam network."""
+    k = sp.csr_matrix(np.array([[1.0, 0, -1.0, 0], [0, 0, 0, 0], [-1.0, 0, 1.0, 0],
+                                [0, 0, 0, 0]]))
+    p = LugreParams(1e-4, 1e3, 1e4, 2.0, 1e-3, 0.76, 0.57, 0.002, 2.0, 1.0)
+    VerletLugreNetwork(k, p, np.ones(2)).advance(1e-4, np.array([1e-3, 0.0]))
