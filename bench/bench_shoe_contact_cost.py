@@ -31,6 +31,8 @@ def main() -> None:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--skip-lugre", action="store_true", help="quasi-static figures only")
+    ap.add_argument("--with-old-schemes", action="store_true",
+                    help="also the exponential / split / modal LuGre schemes (minutes)")
     args = ap.parse_args()
     g = yaml.safe_load((ROOT / "config" / "shoe_geometry.yaml").read_text())["/**"][
         "ros__parameters"]["shoe"]
@@ -100,6 +102,28 @@ def main() -> None:
           f"{np.max(best):.2f} ms; load average {os.getloadavg()[0]:.1f}")
 
     if args.skip_lugre:
+        return
+    from shoe_contact.core.lugre_verlet import warm_up
+
+    warm_up()
+    for label, setup in (
+            ("verlet scheme (lugre_verlet, compiled, h = 0.75 * 2 / omega_max; converged)",
+             FingertipSetup()),
+            ("verlet scheme, E = 2e5 Pa reading (softer springs: larger stable step)",
+             FingertipSetup(youngs_modulus=2e5))):
+        vnet, _, _ = setup.build_network()
+        sd = np.array([setup.sliding_velocity, 0.0])
+        vnet.advance(1.0, sd)
+        t0 = time.process_time()
+        w0 = time.perf_counter()
+        steps = vnet.advance(2.0, sd)
+        cpu = time.process_time() - t0
+        wall = time.perf_counter() - w0
+        print(f"LuGre fingertip ({vnet.n} beams), {label}: {2.0 / cpu:.2f}x real time "
+              f"(CPU {cpu:.2f} s, wall {wall:.2f} s for 2 s), {steps / 2.0:.0f} steps/s, "
+              f"{cpu / steps * 1e6:.1f} us/step (target >= 10x); load average "
+              f"{os.getloadavg()[0]:.1f}")
+    if not args.with_old_schemes:
         return
     for label, setup, scheme in (
             ("exponential scheme (h_max 1e-3 s, fast factor 0.15; matches the explicit "

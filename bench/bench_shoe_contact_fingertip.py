@@ -65,6 +65,8 @@ def main() -> None:
     ap.add_argument("--sigma1-decay-velocity", type=float, default=None,
                     help="[m/s] v_d of sigma1(v) = sigma1 exp(-(v/v_d)^2) (Olsson et al. 1998)")
     ap.add_argument("--k-total", type=float, default=None, help="[N/m] total bending k_b")
+    ap.add_argument("--with-old-schemes", action="store_true",
+                    help="--compare also runs the exponential and modal schemes (minutes)")
     ap.add_argument("--readings", action="store_true",
                     help="the Table 3.2 readings of session 3 side by side (see above)")
     ap.add_argument("--lumped-study", action="store_true",
@@ -85,7 +87,7 @@ def main() -> None:
         _lumped_study(setup)
         return
     if args.compare:
-        _compare(setup, args.duration if args.duration != 6.0 else 4.0)
+        _compare(setup, args.duration if args.duration != 6.0 else 4.0, args.with_old_schemes)
         return
     if args.readings:
         _readings(args.duration if args.duration != 6.0 else 12.0)
@@ -296,7 +298,7 @@ def _lumped_study(setup: FingertipSetup) -> None:
         print(f"  {label:50s}: {cycles(mass, k, s2)}")
 
 
-def _compare(setup: FingertipSetup, duration: float) -> None:
+def _compare(setup: FingertipSetup, duration: float, with_old: bool = False) -> None:
     import time
 
     from shoe_contact.core.lugre_modal import ModalLugreNetwork
@@ -305,13 +307,29 @@ def _compare(setup: FingertipSetup, duration: float) -> None:
     n = round(duration / 0.01)
     t: np.ndarray = np.asarray(0.01 * np.arange(1, n + 1), dtype=np.float64)
     runs: dict[str, tuple[np.ndarray, float]] = {}
-    for dt in (4e-6, 2e-6):
+    for dt in (2e-6,):
         t0 = time.process_time()
         runs[f"explicit dt {dt:g} s"] = (_explicit_reference(setup, duration, dt),
                                          time.process_time() - t0)
     ref = runs["explicit dt 2e-06 s"][0]
+    import dataclasses
+
+    from shoe_contact.core.lugre_verlet import warm_up
+
+    warm_up()
+    for factor in (0.75, 0.375, 0.1875):
+        vnet, _, _ = dataclasses.replace(setup, scheme="verlet", step_factor=factor
+                                         ).build_network()
+        f = np.zeros(n)
+        t0 = time.process_time()
+        for i in range(n):
+            vnet.advance(0.01, sd)
+            f[i] = float(vnet.take_impulse()[:, 0].sum()) / 0.01
+        runs[f"verlet, h = {factor:g} * 2/omega"] = (f, time.process_time() - t0)
     for label, frac in (("exponential (LugreNetwork)", 0.0), ("modal, step 1/8 period", 0.125),
                         ("modal, step 1/32 period", 1.0 / 32.0)):
+        if not with_old:
+            break
         net, _, _ = setup.build()
         if frac > 0.0:
             net = ModalLugreNetwork(net.K, net.p, net.f_z, step_fraction=frac)
