@@ -120,6 +120,16 @@ class Probe:
         self.last = now
         self.n += 1
 
+    def wait_recorded(self, topics: list[str], timeout: float = 120.0) -> list[str]:
+        """Wait until the recorder (node ``slip_bag``) subscribes every topic; the missing."""
+        end = time.monotonic() + timeout
+        missing = list(topics)
+        while missing and time.monotonic() < end:
+            missing = [t for t in missing if not any(
+                i.node_name == "slip_bag" for i in self.node.get_subscriptions_info_by_topic(t))]
+            time.sleep(0.2)
+        return missing
+
     def close(self) -> None:
         import rclpy
 
@@ -249,6 +259,13 @@ def main() -> None:
                                stdout=rlog, stderr=subprocess.STDOUT, start_new_session=True)
         probe = Probe()
         try:
+            # the recorder subscribes topics as their publishers appear (0.1 s discovery):
+            # a replay that starts before that is missing from the recording, not the graph
+            recorded = [f"/{side}/{t}" for side in ("left", "right")
+                        for t in ("imu/leg", "slip_state", "shoe/state", "contact_patch")]
+            missing = probe.wait_recorded([*recorded, "/balance/recovery_target"])
+            if missing:
+                print(f"warning: the recorder has not subscribed {missing}", flush=True)
             if args.arm:
                 print(f"arm: {probe.arm()}", flush=True)
             cpu0 = process_cpu({"slip_pipeline": pipe.pid, "record": rec.pid})

@@ -4,7 +4,8 @@ Usage::
 
     slip_bag info BAG
     slip_bag record -o OUT.mcap (--all | TOPIC ...) [--duration S]
-    slip_bag play BAG [--rate R] [--loop] [--start-offset S] [--topics T ...] [--clock [HZ]]
+    slip_bag play BAG [--rate R] [--loop [--loop-gap S | --no-shift]] [--start-offset S]
+                      [--topics T ...] [--clock [HZ]]
                       [--fast] [--follow TOPIC ... [--window S]]
                       [--wait-for-subscribers N | --wait-for TOPIC=N ...]
 
@@ -26,6 +27,13 @@ QoS (documented contract):
 * ``record`` subscribes with **reliable, keep-all** history (best-effort if any publisher of
   the topic only offers best-effort, transient-local if all publishers offer it, as rosbag2
   adapts its request), takes the serialized bytes (``raw=True``) and writes them unchanged.
+
+Loop: ``--loop`` plays the bag again and again; every pass is shifted in time by the played
+span plus ``--loop-gap`` (default 1 ms): log times, /clock and the header stamps of every
+message whose first field is a std_msgs/Header, so time never jumps back (nodes see one
+long recording, not a restart). Stamps nested deeper (e.g. LegImu's per-sample stamps) are
+not rewritten: a warning names such topics. ``--no-shift`` replays the same stamps every
+pass (rosbag2's loop; the ingest aligners treat the jump back as a time reset).
 
 Timing: ``play`` publishes from a dedicated thread (the main thread) that sleeps until each
 message is due (``log_time`` scaled by ``--rate``), while an EventsExecutor spins the
@@ -58,9 +66,11 @@ from slip_bringup.core.playback import (
     Progress,
     format_info,
     lateness_summary,
+    loop_pass_ns,
     missing_subscribers,
     parse_wait_for,
     record_topic_wanted,
+    shift_header_stamp,
     validate_clock_hz,
     validate_rate,
     wanted_subscribers,
@@ -552,6 +562,15 @@ def _sleep_until(target_ns: int, stop: threading.Event) -> None:
             time.sleep(remaining / NS_PER_S)
 
 
+def _header_first(type_name: str) -> bool:
+    """Whether the message type's first field is a std_msgs/Header."""
+    cls = message_class(type_name)
+    if cls is None:
+        return False
+    fields = list(cls.get_fields_and_field_types().values())
+    return bool(fields) and fields[0] == "std_msgs/Header"
+
+
 def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
     """``slip_bag play``: publish the bag's messages with their original timing."""
     for err in (validate_rate(args.rate),
@@ -561,6 +580,9 @@ def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
             return 2
     if args.start_offset < 0:
         _log(f"error: --start-offset must be >= 0 s, got {args.start_offset}")
+        return 2
+    if not args.loop_gap > 0:
+        _log(f"error: --loop-gap must be > 0 s, got {args.loop_gap}")
         return 2
     try:
         wait_for = parse_wait_for(args.wait_for or [])
@@ -620,6 +642,7 @@ def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
     spin = threading.Thread(target=_spin_quietly, args=(executor,), daemon=True)
     spin.start()
     published = dict.fromkeys(playable, 0)
+    passes = 0
     status = 0
     lateness: list[int] = []
     t_first = t_last = t_acked = time.monotonic()
@@ -667,41 +690,61 @@ def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
 
         total = 0
         passes = 0
+        shift = args.loop and not args.no_shift
+        pass_ns = loop_pass_ns(start_ns, reader.end_ns, round(args.loop_gap * NS_PER_S))
+        header_first = {t: _header_first(bag_topics[t].type_name) for t in playable}
+        if shift and not all(header_first.values()):
+            _log("warning: --loop: no leading std_msgs/Header, stamps not shifted: "
+                 + ", ".join(t for t, h in header_first.items() if not h))
+        unshiftable: set[str] = set()
+        timeline: PlaybackTimeline | None = None
+        next_clock_ns = 0
+        last_clock_bag = -1
         while not stop.event.is_set():
             passes += 1
-            timeline: PlaybackTimeline | None = None
-            next_clock_ns = 0
-            last_clock_bag = -1
-            if follower is not None:
+            offset_ns = (passes - 1) * pass_ns if shift else 0
+            if not shift:  # every pass restarts the bag's time
+                timeline = None
+                last_clock_bag = -1
+            if follower is not None and not shift:
                 follower.restart(start_ns)
             for m in reader.raw.iter_raw(playable, start_ns=start_ns):
                 if stop.event.is_set():
                     break
+                log_ns = m.log_time_ns + offset_ns
+                data = m.data
+                if offset_ns and header_first[m.topic]:
+                    moved = shift_header_stamp(data, offset_ns)
+                    if moved is None and m.topic not in unshiftable:
+                        unshiftable.add(m.topic)
+                        _log(f"warning: --loop: {m.topic}: a stamp could not be shifted, "
+                             "published unchanged")
+                    data = moved if moved is not None else data
                 if follower is not None:
-                    follower.wait_until_allowed(m.log_time_ns)
+                    follower.wait_until_allowed(log_ns)
                 if timeline is None:
-                    timeline = PlaybackTimeline(m.log_time_ns, time.monotonic_ns(), args.rate)
+                    timeline = PlaybackTimeline(log_ns, time.monotonic_ns(), args.rate)
                     next_clock_ns = timeline.wall_start_ns
                     if passes == 1:
                         t_first = time.monotonic()
                 if args.fast:
                     if clock_pub is not None and (
-                        last_clock_bag < 0 or m.log_time_ns - last_clock_bag >= clock_period_ns
+                        last_clock_bag < 0 or log_ns - last_clock_bag >= clock_period_ns
                     ):
-                        publish_clock(m.log_time_ns)
-                        last_clock_bag = m.log_time_ns
+                        publish_clock(log_ns)
+                        last_clock_bag = log_ns
                 else:
-                    due = timeline.due_wall_ns(m.log_time_ns)
+                    due = timeline.due_wall_ns(log_ns)
                     if clock_pub is not None:
                         while next_clock_ns <= due and not stop.event.is_set():
                             _sleep_until(next_clock_ns, stop.event)
-                            publish_clock(min(timeline.bag_time_at(next_clock_ns), m.log_time_ns))
+                            publish_clock(min(timeline.bag_time_at(next_clock_ns), log_ns))
                             next_clock_ns += clock_period_ns
                     _sleep_until(due, stop.event)
                     if stop.event.is_set():
                         break
                     lateness.append(time.monotonic_ns() - due)
-                pubs[m.topic].publish(m.data)
+                pubs[m.topic].publish(data)
                 published[m.topic] += 1
                 total += 1
                 if total % 1000 == 0:
@@ -722,10 +765,12 @@ def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
     total = sum(published.values())
+    passes = passes if args.loop else 1
     elapsed = max(t_last - t_first, 1e-9) if total else 0.0
     rate = total / elapsed if elapsed > 0 else 0.0
     print(f"[slip_bag] published {total} messages in {elapsed:.3f} s ({rate:.0f} msg/s), "
-          f"all acknowledged {t_acked - t_last:.3f} s later")
+          f"all acknowledged {t_acked - t_last:.3f} s later"
+          + (f"; {passes} passes" if args.loop else ""))
     for topic, n in sorted(published.items()):
         print(f"  {topic}  {n}")
     if lateness:
@@ -784,7 +829,13 @@ def build_parser() -> argparse.ArgumentParser:
     p_play = sub.add_parser("play", help="publish a bag with its original timing")
     p_play.add_argument("bag", help="MCAP file (or a rosbag2 directory with one .mcap)")
     p_play.add_argument("-r", "--rate", type=float, default=1.0, help="speed factor (default 1)")
-    p_play.add_argument("-l", "--loop", action="store_true", help="play again and again")
+    p_play.add_argument("-l", "--loop", action="store_true",
+                        help="play again and again, each pass shifted in time (stamps too)")
+    p_play.add_argument("--loop-gap", type=float, default=0.001,
+                        help="[s] with --loop: time between the last message of a pass and the "
+                        "first of the next (default 0.001)")
+    p_play.add_argument("--no-shift", action="store_true",
+                        help="with --loop: replay the same stamps every pass (time jumps back)")
     p_play.add_argument("--start-offset", type=float, default=0.0,
                         help="skip the first S seconds of the bag")
     p_play.add_argument("--topics", nargs="+", help="play only these topics")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import itertools
 import signal
 import subprocess
 import sys
@@ -343,3 +344,63 @@ def test_fast_play_following_a_slow_node_loses_nothing(tmp_path, ros_domain_id, 
         rclpy.try_shutdown(context=ctx)
         spinner.join(timeout=5.0)
     assert got == [i * 1_000_000 for i in range(n)]
+
+
+def test_loop_shift_helpers():
+    from slip_bringup.core.playback import loop_pass_ns, shift_header_stamp
+
+    assert loop_pass_ns(1_000, 5_000, 10) == 4_010
+    with pytest.raises(ValueError):
+        loop_pass_ns(0, 1, 0)
+    data = bytes(serialize_message(_imu(7)))
+    moved = shift_header_stamp(data, 2_500_000_000)
+    assert moved is not None and len(moved) == len(data) and moved[12:] == data[12:]
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import Imu
+
+    back = deserialize_message(moved, Imu)
+    assert (back.header.stamp.sec, back.header.stamp.nanosec) == (9, 500_000_000)
+    assert back.header.frame_id == "heel"
+    assert shift_header_stamp(data, -(2**31) * 10**9 - 10**10) is None  # out of Time range
+    assert shift_header_stamp(data[:10], 1) is None
+    assert shift_header_stamp(b"\x00\x00" + data[2:], 1) is None  # big-endian CDR
+
+
+@pytest.mark.ros
+def test_loop_shifts_stamps_and_clock_never_goes_back(tmp_path, ros_env):
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import Imu
+
+    bag = tmp_path / "in.mcap"
+    expected = _make_bag(bag, n=100, period_ns=1_000_000)  # 99 ms of bag time
+    out = tmp_path / "rec.mcap"
+    recorder = subprocess.Popen(
+        [*CLI, "record", "-o", str(out), "/left/imu/heel", "/clock"],
+        env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        play = subprocess.Popen(
+            [*CLI, "play", str(bag), "-q", "--loop", "--clock", "200", "--topics",
+             "/left/imu/heel", "--wait-for", "/left/imu/heel=1", "--wait-for", "/clock=1",
+             "--wait-timeout", "30"],
+            env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(3.0)  # start-up + a few passes of 0.1 s
+        play.send_signal(signal.SIGINT)
+        p_out, p_err = play.communicate(timeout=30)
+        assert play.returncode == 0, p_err
+    finally:
+        recorder.send_signal(signal.SIGINT)
+        recorder.communicate(timeout=30)
+    assert "passes" in p_out
+    heel = [m.data for m in BagReader(out).messages(["/left/imu/heel"])]
+    orig = expected["/left/imu/heel"]
+    assert len(heel) > 2 * len(orig)
+    pass_ns = 99_000_000 + 1_000_000  # played span + the default 1 ms gap
+    for j, data in enumerate(heel):
+        k, i = divmod(j, len(orig))
+        m = deserialize_message(data, Imu)
+        assert m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == i * 10**9 + k * pass_ns
+        assert data[12:] == orig[i][12:]
+    clocks = [m.msg.clock.sec * 10**9 + m.msg.clock.nanosec for m in
+              BagReader(out).messages(["/clock"])]
+    assert len(clocks) > 20 and all(b >= a for a, b in itertools.pairwise(clocks))
+    assert clocks[-1] > 1_000_000_000 + 2 * pass_ns  # /clock went on past the bag's end

@@ -44,6 +44,36 @@ class PlaybackTimeline:
         return self.bag_start_ns + round((wall_ns - self.wall_start_ns) * self.rate)
 
 
+def loop_pass_ns(start_ns: int, end_ns: int, gap_ns: int) -> int:
+    """Time shift between two passes of ``--loop``: the played span plus ``gap_ns``.
+
+    Pass k (from 0) plays every message at log time + k * this, and with its header stamp
+    moved by as much, so replayed time never goes back and the last message of one pass and
+    the first of the next are ``gap_ns`` apart.
+    """
+    if gap_ns <= 0:
+        raise ValueError(f"the loop gap must be > 0 ns, got {gap_ns}")
+    return max(0, end_ns - start_ns) + gap_ns
+
+
+def shift_header_stamp(data: bytes, offset_ns: int) -> bytes | None:
+    """A serialized message whose first field is a std_msgs/Header, stamp + ``offset_ns``.
+
+    XCDR1 little-endian (the encapsulation header 00 01, then header.stamp sec int32,
+    nanosec uint32). None when the buffer is not little-endian CDR, too short, or the shifted
+    stamp does not fit builtin_interfaces/Time (the caller publishes it unchanged and warns).
+    """
+    if len(data) < 12 or data[0] != 0 or data[1] != 1:
+        return None
+    sec = int.from_bytes(data[4:8], "little", signed=True)
+    nsec = int.from_bytes(data[8:12], "little")
+    sec, nsec = divmod(sec * NS_PER_S + nsec + offset_ns, NS_PER_S)
+    if not -(2**31) <= sec < 2**31:
+        return None
+    return (data[:4] + sec.to_bytes(4, "little", signed=True) + nsec.to_bytes(4, "little")
+            + data[12:])
+
+
 def lateness_summary(lateness_ns: list[int]) -> str:
     """``p50/p99/max`` publish lateness (actual - due) in ms, for the play summary."""
     if not lateness_ns:
