@@ -161,3 +161,18 @@ def test_fingertip_stick_slip_is_converged_at_the_default_step() -> None:
     assert np.median(a.amplitudes) == pytest.approx(np.median(b.amplitudes), rel=0.05)
     assert np.median(a.periods) == pytest.approx(np.median(b.periods), rel=0.05)
     assert 12.0 < np.median(b.amplitudes) < 20.0 and 0.4 < np.median(b.periods) < 0.6
+
+
+def test_exp_neg_and_the_alpha_fallback() -> None:
+    from shoe_contact.core.lugre_verlet import EXP_NEG_CUTOFF, _exp_neg
+    x = np.concatenate([np.linspace(0.0, EXP_NEG_CUTOFF - 1e-9, 2001), [1e-14, 1e-8, 1e-3]])
+    got = np.array([_exp_neg(float(v)) for v in x])
+    assert np.max(np.abs(got - np.exp(-x)) / np.exp(-x)) < 2e-12
+    assert _exp_neg(EXP_NEG_CUTOFF) == 0.0 and _exp_neg(1e6) == 0.0
+    k, p, fz = _patch()
+    q = LugreParams(p.mass, p.k_b, p.sigma0, p.sigma1, p.sigma2, p.mu_s, p.mu_c, p.v_s, 1.5,
+                    p.k_e)
+    net = VerletLugreNetwork(k, q, fz)
+    assert not net.compiled  # the kernel is specialised to the seed's α = 2
+    net.advance(0.005, np.array([0.02, 0.0]))
+    assert np.all(np.isfinite(net.u)) and np.abs(net.u).max() > 0.0

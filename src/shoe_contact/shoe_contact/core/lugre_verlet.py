@@ -38,7 +38,9 @@ converged at h = 2.4e-5 s (docs/shoe_contact.md, "Compiled integrator").
 
 :func:`advance_reference` is the numpy formulation (vectorized, K applied as a sparse matrix);
 :func:`_advance_kernel` computes the same steps with scalar loops that numba compiles
-(``@numba.njit(cache=True)``), with K applied edge by edge (:func:`spring_edges`).
+(``@numba.njit(cache=True, fastmath=True, error_model="numpy")``) into vectorised per-beam
+loops, with K applied edge by edge (:func:`spring_edges`) and e^-x by the polynomial
+:func:`_exp_neg` (relative error < 2e-12, 0 beyond x = 40).
 ``test_contact_lugre_verlet.py`` checks the kernel against the reference.
 """
 
@@ -61,8 +63,48 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 
 def _njit(fn: F) -> F:
-    """``numba.njit(cache=True)`` with the function's own type for mypy."""
-    return cast(F, numba.njit(cache=True, fastmath=True)(fn))
+    """``numba.njit(cache=True)`` with the function's own type for mypy.
+
+    ``fastmath`` and ``error_model="numpy"`` (no ZeroDivisionError branch) let LLVM
+    vectorise the per-beam loops; :func:`_exp_neg` is a vectorisable exp (numba has no
+    vector exp here).
+    """
+    return cast(F, numba.njit(cache=True, fastmath=True, error_model="numpy")(fn))
+
+
+#: _exp_neg(x) returns 0 for x >= this (e^-40 = 4e-18)
+EXP_NEG_CUTOFF = 40.0
+
+
+@_njit
+def _exp_neg(x: float) -> float:
+    """e^-x for x >= 0, relative error < 2e-12; 0 for x >= 40 (branch-free, vectorisable).
+
+    Degree-13 Taylor polynomial of e^-y at y = min(x, 40)/64 (|y| <= 0.625, truncation
+    y^14/14! < 2e-14), squared six times (error x 64).
+    """
+    y = min(x, EXP_NEG_CUTOFF) * (1.0 / 64.0)
+    p = 1.0 / 6227020800.0
+    p = p * -y + 1.0 / 479001600.0
+    p = p * -y + 1.0 / 39916800.0
+    p = p * -y + 1.0 / 3628800.0
+    p = p * -y + 1.0 / 362880.0
+    p = p * -y + 1.0 / 40320.0
+    p = p * -y + 1.0 / 5040.0
+    p = p * -y + 1.0 / 720.0
+    p = p * -y + 1.0 / 120.0
+    p = p * -y + 1.0 / 24.0
+    p = p * -y + 1.0 / 6.0
+    p = p * -y + 0.5
+    p = p * -y + 1.0
+    p = p * -y + 1.0
+    p = p * p
+    p = p * p
+    p = p * p
+    p = p * p
+    p = p * p
+    p = p * p
+    return p if x < EXP_NEG_CUTOFF else 0.0
 
 
 def spring_edges(stiffness: sp.spmatrix) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
@@ -105,24 +147,24 @@ def spring_edges(stiffness: sp.spmatrix) -> tuple[IntArray, IntArray, FloatArray
 @_njit
 def _spring_force(u: FloatArray, s_x: float, s_y: float, k_b: float, ei: IntArray,
                   ej: IntArray, ec: FloatArray, rd: FloatArray, out: FloatArray) -> None:
-    """Write -k_b (u - s) - K u into ``out`` (K as :func:`spring_edges` splits it)."""
-    n = rd.shape[0]
+    """Write -k_b (u - s) - K u into ``out``; u, out (2, N), ec (3, E), rd (3, N) rows."""
+    n = u.shape[1]
     for b in range(n):
-        ux = u[2 * b]
-        uy = u[2 * b + 1]
-        out[2 * b] = -k_b * (ux - s_x) - (rd[b, 0] * ux + rd[b, 1] * uy)
-        out[2 * b + 1] = -k_b * (uy - s_y) - (rd[b, 1] * ux + rd[b, 2] * uy)
+        ux = u[0, b]
+        uy = u[1, b]
+        out[0, b] = -k_b * (ux - s_x) - (rd[0, b] * ux + rd[1, b] * uy)
+        out[1, b] = -k_b * (uy - s_y) - (rd[1, b] * ux + rd[2, b] * uy)
     for e in range(ei.shape[0]):
         a = ei[e]
         b = ej[e]
-        dx = u[2 * a] - u[2 * b]
-        dy = u[2 * a + 1] - u[2 * b + 1]
-        fx = ec[e, 0] * dx + ec[e, 1] * dy
-        fy = ec[e, 1] * dx + ec[e, 2] * dy
-        out[2 * a] -= fx
-        out[2 * a + 1] -= fy
-        out[2 * b] += fx
-        out[2 * b + 1] += fy
+        dx = u[0, a] - u[0, b]
+        dy = u[1, a] - u[1, b]
+        fx = ec[0, e] * dx + ec[1, e] * dy
+        fy = ec[1, e] * dx + ec[2, e] * dy
+        out[0, a] -= fx
+        out[1, a] -= fy
+        out[0, b] += fx
+        out[1, b] += fy
 
 
 @_njit
@@ -132,57 +174,58 @@ def _advance_kernel(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
                     impulse: FloatArray) -> None:
     """``steps`` steps of the module's scheme, in place (u, v, z, s, impulse).
 
-    ``params`` = [m, k_b, σ0, σ1, σ2, μ_S, μ_C, v_s, α, v_d] (v_d <= 0: constant σ1).
+    u, v, z, impulse are (2, N) (x row, y row); ``params`` = [m, k_b, σ0, σ1, σ2, μ_S, μ_C,
+    v_s, α, v_d] (v_d <= 0: constant σ1). Only α = 2 (the seed's Table 3.2): the class uses
+    the numpy reference for any other α (a general power would stop the vectorisation).
     """
-    m, k_b, s0, s1, s2, mu_s, mu_c, v_s, alpha, v_d = (
+    m, k_b, s0, s1, s2, mu_s, mu_c, v_s, _alpha, v_d = (
         params[0], params[1], params[2], params[3], params[4], params[5], params[6],
         params[7], params[8], params[9])
     n = f_z.shape[0]
     h2m = 0.5 * h / m
+    hh = 0.5 * h
     dmu = mu_s - mu_c
-    fs = np.empty(2 * n)
+    inv_vs2 = 1.0 / (v_s * v_s)
+    inv_vd2 = 1.0 / (v_d * v_d) if v_d > 0.0 else 0.0  # 0: e^0 = 1, constant σ1
+    s0_fz = np.empty(n)
+    for b in range(n):
+        s0_fz[b] = s0 / f_z[b]
+    fs = np.empty((2, n))
     c_mid = np.empty(n)
     s1_mid = np.empty(n)
     _spring_force(u, s[0], s[1], k_b, ei, ej, ec, rd, fs)
     for _ in range(steps):
         for b in range(n):
-            vx = v[2 * b]
-            vy = v[2 * b + 1]
-            speed = math.sqrt(vx * vx + vy * vy)
-            r = speed / v_s
-            g = mu_c + dmu * math.exp(-(r * r if alpha == 2.0 else r**alpha))
-            c = s0 * speed / (g * f_z[b])
-            s1b = s1
-            if v_d > 0.0:
-                q = speed / v_d
-                s1b = s1 * math.exp(-q * q)
+            vx = v[0, b]
+            vy = v[1, b]
+            q = vx * vx + vy * vy
+            x = q * inv_vs2
+            c = s0_fz[b] * math.sqrt(q) / (mu_c + dmu * _exp_neg(x))
+            s1b = s1 * _exp_neg(q * inv_vd2)
             kz = s0 - s1b * c
             kv = s1b + s2
-            fx = kz * z[2 * b] + kv * vx
-            fy = kz * z[2 * b + 1] + kv * vy
-            impulse[b, 0] += 0.5 * h * fx
-            impulse[b, 1] += 0.5 * h * fy
-            vx += h2m * (fs[2 * b] - fx)
-            vy += h2m * (fs[2 * b + 1] - fy)
-            v[2 * b] = vx
-            v[2 * b + 1] = vy
-            speed = math.sqrt(vx * vx + vy * vy)
-            r = speed / v_s
-            g = mu_c + dmu * math.exp(-(r * r if alpha == 2.0 else r**alpha))
-            c = s0 * speed / (g * f_z[b])
+            fx = kz * z[0, b] + kv * vx
+            fy = kz * z[1, b] + kv * vy
+            impulse[0, b] += hh * fx
+            impulse[1, b] += hh * fy
+            vx += h2m * (fs[0, b] - fx)
+            vy += h2m * (fs[1, b] - fy)
+            v[0, b] = vx
+            v[1, b] = vy
+            q = vx * vx + vy * vy
+            x = q * inv_vs2
+            c = s0_fz[b] * math.sqrt(q) / (mu_c + dmu * _exp_neg(x))
             ch = c * h
-            a = math.exp(-ch)
-            phi = (1.0 - a) / c if ch > 1e-9 else h * (1.0 - 0.5 * ch)
+            a = _exp_neg(ch)
+            # (1 - e^-ch) / c, by its series where the quotient would cancel
+            phi = h * (1.0 - 0.5 * ch + ch * ch * (1.0 / 6.0)) if ch < 1e-3 else (
+                (1.0 - a) / max(c, 1e-300))
             c_mid[b] = c
-            if v_d > 0.0:
-                q = speed / v_d
-                s1_mid[b] = s1 * math.exp(-q * q)
-            else:
-                s1_mid[b] = s1
-            u[2 * b] += h * vx
-            u[2 * b + 1] += h * vy
-            z[2 * b] = a * z[2 * b] + phi * vx
-            z[2 * b + 1] = a * z[2 * b + 1] + phi * vy
+            s1_mid[b] = s1 * _exp_neg(q * inv_vd2)
+            u[0, b] += h * vx
+            u[1, b] += h * vy
+            z[0, b] = a * z[0, b] + phi * vx
+            z[1, b] = a * z[1, b] + phi * vy
         s[0] += h * s_dot[0]
         s[1] += h * s_dot[1]
         _spring_force(u, s[0], s[1], k_b, ei, ej, ec, rd, fs)
@@ -190,13 +233,12 @@ def _advance_kernel(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
             s1b = s1_mid[b]
             kz = s0 - s1b * c_mid[b]
             kv = s1b + s2
-            den = 1.0 / (1.0 + h2m * kv)
-            vx = (v[2 * b] + h2m * (fs[2 * b] - kz * z[2 * b])) * den
-            vy = (v[2 * b + 1] + h2m * (fs[2 * b + 1] - kz * z[2 * b + 1])) * den
-            v[2 * b] = vx
-            v[2 * b + 1] = vy
-            impulse[b, 0] += 0.5 * h * (kz * z[2 * b] + kv * vx)
-            impulse[b, 1] += 0.5 * h * (kz * z[2 * b + 1] + kv * vy)
+            vx = (v[0, b] + h2m * (fs[0, b] - kz * z[0, b])) / (1.0 + h2m * kv)
+            vy = (v[1, b] + h2m * (fs[1, b] - kz * z[1, b])) / (1.0 + h2m * kv)
+            v[0, b] = vx
+            v[1, b] = vy
+            impulse[0, b] += hh * (kz * z[0, b] + kv * vx)
+            impulse[1, b] += hh * (kz * z[1, b] + kv * vy)
 
 
 def _rate_and_damping(v: FloatArray, f_z: FloatArray, p: LugreParams,
@@ -281,7 +323,8 @@ class VerletLugreNetwork:
             f_z: (N,) [N] normal load of every beam (> 0).
             step_factor: h = step_factor * 2 / ω_max, in (0, 0.95].
             sigma1_decay_velocity: v_d [m/s] of σ1(v) = σ1 exp(-(v/v_d)^2); None: constant σ1.
-            compiled: numba kernel (True) or the numpy reference (False).
+            compiled: numba kernel (True; α = 2 only, else the reference) or the numpy
+                reference (False).
 
         Raises:
             ModelParameterError: invalid parameters, step factor or v_d.
@@ -299,18 +342,22 @@ class VerletLugreNetwork:
         self.K = sp.csr_matrix(stiffness)
         self.n = self.K.shape[0] // 2
         self.v_d = v_d
-        self.compiled = compiled
-        self._ei, self._ej, self._ec, self._rd = spring_edges(self.K)
+        #: the kernel covers α = 2 only (Table 3.2); other α run the numpy reference
+        self.compiled = compiled and params.alpha == 2.0
+        self._ei, self._ej, ec, rd = spring_edges(self.K)
+        self._ec = np.ascontiguousarray(ec.T)
+        self._rd = np.ascontiguousarray(rd.T)
         self.f_z = np.zeros(self.n)
         self.set_normal_load(f_z)
-        self.u = np.zeros((self.n, 2))
-        self.v = np.zeros((self.n, 2))
-        self.z = np.zeros((self.n, 2))
+        # state rows x and y ((2, N), contiguous for the kernel); u, v, z are (N, 2) views
+        self._u = np.zeros((2, self.n))
+        self._v = np.zeros((2, self.n))
+        self._z = np.zeros((2, self.n))
+        self._impulse = np.zeros((2, self.n))
         self.s = np.zeros(2)
         self.time = 0.0
         self.friction = np.zeros((self.n, 2))
         self.friction_prev = np.zeros((self.n, 2))
-        self.impulse = np.zeros((self.n, 2))
         p = params
         self.lambda_max = max_spring_eigenvalue(self.K)
         self.omega_max = float(np.sqrt((p.k_b + p.sigma0 + self.lambda_max) / p.mass))
@@ -339,11 +386,9 @@ class VerletLugreNetwork:
         h = duration / steps
         sd = np.asarray(s_dot, dtype=float).reshape(2)
         if self.compiled:
-            u = self.u.reshape(-1)
-            v = self.v.reshape(-1)
-            z = self.z.reshape(-1)
-            _advance_kernel(u, v, z, self.s, sd, h, steps, self._ei, self._ej, self._ec,
-                            self._rd, self.f_z, self._params, self.impulse)
+            _advance_kernel(self._u, self._v, self._z, self.s, sd, h, steps, self._ei,
+                            self._ej, self._ec, self._rd, self.f_z, self._params,
+                            self._impulse)
         else:
             advance_reference(self.u, self.v, self.z, self.s, sd, h, steps, self.K, self.f_z,
                               self.p, self.v_d, self.impulse)
@@ -351,6 +396,30 @@ class VerletLugreNetwork:
         self.friction_prev = self.friction
         self.friction = self._friction()
         return steps
+
+    @property
+    def u(self) -> FloatArray:
+        """(N, 2) [m] tip displacements (a view of the state)."""
+        out: FloatArray = self._u.T
+        return out
+
+    @property
+    def v(self) -> FloatArray:
+        """(N, 2) [m/s] tip velocities (a view of the state)."""
+        out: FloatArray = self._v.T
+        return out
+
+    @property
+    def z(self) -> FloatArray:
+        """(N, 2) [m] bristle deflections δ_i (a view of the state)."""
+        out: FloatArray = self._z.T
+        return out
+
+    @property
+    def impulse(self) -> FloatArray:
+        """(N, 2) [N s] ∫ f_f dt of every beam since the last ``take_impulse``."""
+        out: FloatArray = self._impulse.T
+        return out
 
     def _friction(self) -> FloatArray:
         """f_f of (3.7b) at the current state."""
@@ -361,8 +430,8 @@ class VerletLugreNetwork:
 
     def take_impulse(self) -> FloatArray:
         """Return ∫ f_f dt per beam since the last call and reset it."""
-        out = self.impulse
-        self.impulse = np.zeros((self.n, 2))
+        out: FloatArray = self._impulse.T.copy()
+        self._impulse[:] = 0.0
         return out
 
     def slipping(self) -> BoolArray:
