@@ -17,6 +17,13 @@
 #   13 slips) the lowest normal-stance bound from 30 ms on is -278 deg/s^2 and the highest slip
 #   bound -832; gamma sits in the middle. (25 ms / -560, chosen on earlier simulator versions,
 #   left normal stances at -568 and slow slides at -448 on the evaluation set of seed 4243.)
+# * indicator.slide_*: the EKF slide rule (extension, off in the seed defaults): also detect
+#   once the EKF's x_s >= 1 cm with xdot_s >= 0.2 m/s for 10 ms, within 0.3 s of heel strike,
+#   once v_x^Hip comes from a non-slip stance. S_I (5.12) stays below S_s through slow slides
+#   whose thetaddot_HH stays above gamma (found 124-135 ms after heel strike on the seed-4243
+#   set). Placed on the development sets 782 and 4243 (1 kHz, gait_sim a8c9318): in normal
+#   stances with a learnt v_x^Hip the EKF never holds xdot_s >= 0.2 m/s for 10 ms beyond
+#   x_s = 4.2 mm; slips then come by 76 ms at the latest (was 135 ms).
 # * ekf: the seed's locked-ankle link (foot_link false) and v_x^Hip averaged over the first
 #   0.3 s of the previous stance (the phase in which the EKF runs) halve the x_s error of
 #   gait_sim slips (first 100 ms: median 10.3 -> 4.4 mm, max 19.7 -> 7.7 mm).
@@ -32,6 +39,10 @@
       blanking_time: 0.03
       gamma_deg_s2: -555.0
       slip_threshold: 1.57
+      slide_distance: 0.01
+      slide_speed: 0.2
+      slide_time: 0.01
+      slide_window: 0.3
     ekf:
       foot_link: false
       v_hip_window: 0.3

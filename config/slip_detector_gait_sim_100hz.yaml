@@ -10,4 +10,6 @@
   ros__parameters:
     indicator:
       median_window: 0.05
-      gamma_deg_s2: -320.0
+      gamma_deg_s2: -800.0
+      slide_distance: 0.015
+      slide_speed: 0.3

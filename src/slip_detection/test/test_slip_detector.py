@@ -115,3 +115,42 @@ def test_blanking_time_delays_the_slip_test_after_heel_strike(slip_walk):
     assert len(r.detections) == 1
     hs, det = r.detections[0]
     assert det - hs >= 0.016 > replay(CFG, slip_walk.data).detections[0][1] - hs
+
+
+SLIDE = {"indicator.slide_distance": 0.01, "indicator.slide_speed": 0.2}
+
+
+@pytest.mark.parametrize(("distance", "duration"), [(0.08, 0.4), (0.06, 0.5)])
+def test_slide_rule_flags_a_slow_slide_that_the_indicator_misses(distance, duration):
+    """A slow slide keeps thetaddot_HH above gamma: S_I never crosses S_s; the EKF slide
+    rule (x_s >= 1 cm at >= 0.2 m/s for 10 ms) flags it inside the stance, once."""
+    w = synthetic_walk(n_strides=6, slips={3: SlipSpec(distance, duration)}, gyro_noise=0.01,
+                       accel_noise=0.05, seed=7)
+    assert replay(CFG, w.data).detections == []
+    r = replay(DetectorConfig.from_values(SLIDE), w.data)
+    assert len(r.detections) == 1 and r.counters.slide_detections == 1
+    hs, det = r.detections[0]
+    assert hs == pytest.approx(w.heel_strikes[3], abs=0.02)
+    # the true slide has reached the rule's distance 10 ms before the detection
+    i = np.searchsorted(w.t, det - 0.01)
+    assert w.x_s[i] >= 0.006
+    assert det - hs <= 0.3
+
+
+def test_slide_rule_needs_a_learnt_hip_velocity_and_a_fast_enough_slide():
+    # a slide in the very first stance: v_x^Hip is still the default, the rule stays off
+    first = synthetic_walk(n_strides=4, slips={0: SlipSpec(0.08, 0.4)}, seed=3)
+    assert replay(DetectorConfig.from_values(SLIDE), first.data).counters.slide_detections == 0
+    # a creep below slide_speed (4 cm over 0.6 s, peak 0.125 m/s) is not flagged
+    creep = synthetic_walk(n_strides=6, slips={3: SlipSpec(0.04, 0.6)}, seed=3)
+    assert replay(DetectorConfig.from_values(SLIDE), creep.data).detections == []
+    # normal walking: no detection with the rule on
+    w = synthetic_walk(n_strides=10, gyro_noise=0.01, accel_noise=0.05, seed=11)
+    r = replay(DetectorConfig.from_values(SLIDE), w.data)
+    assert r.detections == [] and r.counters.v_hip_updates >= 8
+
+
+def test_slide_window_must_exceed_blanking():
+    with pytest.raises(SlipConfigError, match="slide_window"):
+        DetectorConfig.from_values({**SLIDE, "indicator.blanking_time": 0.05,
+                                    "indicator.slide_window": 0.04})

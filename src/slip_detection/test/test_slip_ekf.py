@@ -97,3 +97,31 @@ def test_hip_velocity_profile_recovers_the_slip_and_integrates_the_travel():
     det._update_profile([2.0] * 10)
     np.testing.assert_allclose(det.v_profile[:10], 0.7 * 2.0 + 0.3 * prof[:10])
     assert len(det.v_profile) == 10
+
+
+@pytest.mark.parametrize("recovery", [0.0, 0.02])
+def test_gate_recovery_pulls_a_diverged_state_back(recovery):
+    """A state thrown off by a spike is not locked out by the gate (ekf.gate_recovery_time).
+
+    The heel stands still (consistent zero-slip measurements, hip at rest); the state starts
+    with a 0.8 m/s slip velocity and a tight covariance, so every update is far outside the
+    gate. With recovery off the filter coasts until its growing covariance lets an update
+    through (~80 ms, x_s off by > 3 cm); with 20 ms it is pulled back after 20 ms.
+    """
+    from slip_detection.core.slip_ekf import SlipEKF
+
+    cfg = DetectorConfig.from_values({"ekf.gate_recovery_time": recovery})
+    ekf = SlipEKF(cfg.geometry, cfg.ekf)
+    ekf.start(-0.2, -0.4, 0.0)
+    ekf.kf.x[1] = 0.8
+    ekf.kf.P[1, 1] = 1e-6
+    accepted = [ekf.step(1e-3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) for _ in range(200)]
+    first = accepted.index(True)
+    assert all(accepted[first:])
+    assert abs(ekf.x[1]) < 1e-3
+    if recovery == 0.0:
+        assert ekf.recoveries == 0 and first > 50
+        assert ekf.x[0] > 0.03
+    else:
+        assert ekf.recoveries == 1 and first == 20  # the 21st update: 20 ms of rejections
+        assert ekf.x[0] < 0.015

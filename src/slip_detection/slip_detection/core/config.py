@@ -99,6 +99,16 @@ _DETECTOR = [
               "[s] no slip test this long after heel strike (impact transient; 0 = seed)",
               0.0, 0.2),
     ParamSpec("indicator.saturation", 1.0e6, "[m/s^2] |S_I| is saturated here", 1.0, 1.0e300),
+    # EKF slide rule (extension): a sustained forward slide in the EKF estimate (5.5)
+    ParamSpec("indicator.slide_distance", 0.0,
+              "[m] EKF slide rule: also detect once x_s >= this with xdot_s >= slide_speed "
+              "(0 = off, the seed's S_I test alone)", 0.0, 0.5),
+    ParamSpec("indicator.slide_speed", 0.2,
+              "[m/s] EKF slide rule: minimum heel slip velocity xdot_s", 0.0, 5.0),
+    ParamSpec("indicator.slide_time", 0.01,
+              "[s] EKF slide rule: the slide must hold this long", 0.0, 0.2),
+    ParamSpec("indicator.slide_window", 0.3,
+              "[s] EKF slide rule: tested up to this long after heel strike", 0.0, 2.0),
     # EKF (5.5)-(5.11)
     ParamSpec("ekf.foot_link", True,
               "add the heel-to-ankle vector rotated by the heel gyro to (5.9), (5.10)"),
@@ -113,6 +123,9 @@ _DETECTOR = [
     ParamSpec("ekf.p0_angle_deg", 5.0, "[deg] initial std of q1, q2 at heel strike", 1e-3, 90.0),
     ParamSpec("ekf.gate_chi2", 25.0, "[-] Mahalanobis gate on the 3-output innovation",
               1.0, 1.0e6),
+    ParamSpec("ekf.gate_recovery_time", 0.02,
+              "[s] after the gate rejected every update for this long the next one is applied "
+              "(no lock-out on a diverged state; 0 = never)", 0.0, 5.0),
     ParamSpec("ekf.v_hip_default", 1.2, "[m/s] v_x^Hip before a non-slip stance was seen",
               0.0, 5.0),
     ParamSpec("ekf.v_hip_profile", False,
@@ -201,6 +214,10 @@ class IndicatorConfig:
     gravity_compensation: bool = False
     blanking_time: float = 0.0
     saturation: float = 1.0e6
+    slide_distance: float = 0.0  # [m] EKF slide rule, 0 = off
+    slide_speed: float = 0.2  # [m/s]
+    slide_time: float = 0.01  # [s]
+    slide_window: float = 0.3  # [s]
 
     @property
     def exponent_per_rad_s2(self) -> float:
@@ -222,6 +239,7 @@ class EkfConfig:
     p0_xdot: float = 0.3
     p0_angle: float = math.radians(5.0)
     gate_chi2: float = 25.0
+    gate_recovery_time: float = 0.02
     v_hip_default: float = 1.2
     v_hip_window: float = 0.0
     v_hip_profile: bool = False
@@ -281,6 +299,10 @@ class DetectorConfig:
                 gravity_compensation=bool(merged["indicator.gravity_compensation"]),
                 saturation=v["indicator.saturation"],
                 blanking_time=v["indicator.blanking_time"],
+                slide_distance=v["indicator.slide_distance"],
+                slide_speed=v["indicator.slide_speed"],
+                slide_time=v["indicator.slide_time"],
+                slide_window=v["indicator.slide_window"],
             ),
             ekf=EkfConfig(
                 hold_time=v["ekf.hold_time"],
@@ -293,6 +315,7 @@ class DetectorConfig:
                 p0_xdot=v["ekf.p0_xdot"],
                 p0_angle=math.radians(v["ekf.p0_angle_deg"]),
                 gate_chi2=v["ekf.gate_chi2"],
+                gate_recovery_time=v["ekf.gate_recovery_time"],
                 v_hip_default=v["ekf.v_hip_default"],
                 v_hip_window=v["ekf.v_hip_window"],
                 v_hip_profile=bool(merged["ekf.v_hip_profile"]),
@@ -354,6 +377,10 @@ def validate_values(values: Mapping[str, ParamValue]) -> str | None:
         return "indicator.cutoff_hz must stay below 0.45 * sample_rate_hz (or be 0 = off)"
     if v["max_gap"] < 1.5 / v["sample_rate_hz"]:
         return "max_gap must be at least 1.5 sample periods (1.5 / sample_rate_hz)"
+    if v["indicator.slide_distance"] > 0.0 and (
+            v["indicator.slide_window"] <= v["indicator.blanking_time"]):
+        return ("indicator.slide_window must exceed indicator.blanking_time when the EKF slide "
+                "rule is on (indicator.slide_distance > 0)")
     return None
 
 

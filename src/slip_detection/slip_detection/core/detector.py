@@ -125,9 +125,11 @@ class DetectorCounters:
     time_jumps: int = 0
     gaps: int = 0
     gate_rejects: int = 0
+    gate_recoveries: int = 0  # updates forced through the gate (ekf.gate_recovery_time)
     heel_strikes: int = 0
     heel_offs: int = 0
     detections: int = 0
+    slide_detections: int = 0  # detections by the EKF slide rule (S_I not yet over S_s)
     v_hip_updates: int = 0
 
 
@@ -160,6 +162,7 @@ class _Stance:
     v_sum: float = 0.0
     v_n: int = 0
     detection_t: float = math.nan
+    slide_since: float = math.nan  # first sample of the current EKF slide (slide rule)
     #: (5.9) hip-velocity samples of this stance by sample index since heel strike
     v_samples: list[float] = field(default_factory=list)
 
@@ -342,22 +345,57 @@ class LegSlipDetector:
                     v_now = prof[-1]
                     travel = self._v_travel[-1] + v_now * (b.t - st.t_hs
                                                            - (len(prof) - 1) * self._period)
+            recoveries = self.ekf.recoveries
             accepted = self.ekf.step(
                 step, b.w_s, b.w_t, b.alpha_s, b.alpha_t, b.a_hx_ekf, foot_rate, foot_delta,
                 v_now, travel,
             )
             if not accepted:
                 self.counters.gate_rejects += 1
-        if (
-            in_stance
-            and math.isnan(st.detection_t)
-            and b.t - st.t_hs >= cfg.indicator.blanking_time
-            and slip_condition(b.a_hx_ind, b.thdd, cfg.indicator)
-        ):
-            self._detected = True
-            st.detection_t = now
-            self.last_detection_t = now
-            self.counters.detections += 1
+            self.counters.gate_recoveries += self.ekf.recoveries - recoveries
+        ind = cfg.indicator
+        if not in_stance or not math.isnan(st.detection_t):
+            return
+        elapsed = b.t - st.t_hs
+        if elapsed < ind.blanking_time:
+            return
+        if slip_condition(b.a_hx_ind, b.thdd, ind):
+            self._detect(now)
+        elif ind.slide_distance > 0.0 and self._slide(b.t, elapsed):
+            self.counters.slide_detections += 1
+            self._detect(now)
+
+    def _slide(self, t: float, elapsed: float) -> bool:
+        """EKF slide rule: a forward slide of the EKF estimate, sustained (extension).
+
+        S_I (5.12) is an exponential of thetaddot_HH, so it stays below S_s while a slide's
+        hip-heel acceleration stays above gamma; slow slides pass unflagged for 100 ms and
+        more although the EKF follows their x_s within millimetres. The rule flags x_s >=
+        ``slide_distance`` with xdot_s >= ``slide_speed`` held for ``slide_time``, within
+        ``slide_window`` of the heel strike, and only once v_x^Hip of (5.9) comes from a
+        non-slip stance (the default v_x^Hip of a first stance puts the walking-speed error
+        into xdot_s). Heel-strike slips are forward slides, hence the sign.
+        """
+        st = self._stance
+        ind = self.cfg.indicator
+        ekf = self.ekf
+        if not (ekf.active and self.v_hip_from_walking and elapsed <= ind.slide_window):
+            st.slide_since = math.nan
+            return False
+        x = ekf.x
+        if not (x[0] >= ind.slide_distance and x[1] >= ind.slide_speed):
+            st.slide_since = math.nan
+            return False
+        if math.isnan(st.slide_since):
+            st.slide_since = t
+        return t - st.slide_since >= ind.slide_time - 1e-9
+
+    def _detect(self, now: float) -> None:
+        st = self._stance
+        self._detected = True
+        st.detection_t = now
+        self.last_detection_t = now
+        self.counters.detections += 1
 
     def _end_of_sample(self, t: float, events: list[GaitEventData]) -> None:
         st = self._stance

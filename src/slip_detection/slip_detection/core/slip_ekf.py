@@ -41,6 +41,8 @@ class SlipEKF:
         self.v_hip = 0.0
         self.elapsed = 0.0
         self.rejected = 0  # gated updates in this run
+        self.recoveries = 0  # updates forced through the gate after gate_recovery_time
+        self._reject_since = math.nan  # elapsed time of the first of consecutive rejects
         self.last_nis = math.nan  # normalised innovation squared of the last update
 
     @property
@@ -63,6 +65,8 @@ class SlipEKF:
         self.v_hip = v_hip
         self.elapsed = 0.0
         self.rejected = 0
+        self.recoveries = 0
+        self._reject_since = math.nan
         self.last_nis = math.nan
         self.active = True
 
@@ -76,6 +80,14 @@ class SlipEKF:
         hip_travel: float | None = None,
     ) -> bool:
         """Predict over dt, then update with (5.8)-(5.10); return False if the gate rejected.
+
+        The Mahalanobis gate rejects an update whose normalised innovation squared exceeds
+        ``gate_chi2``. A filter whose state has left the measurements (a prediction thrown off
+        by an impact spike at a low IMU rate) would otherwise reject every later update and
+        coast on its prediction for the rest of the stance (seen at 100 Hz: x_s growing at
+        0.8 m/s through a normal stance); so once updates have been rejected without a break
+        for ``gate_recovery_time``, the next one is applied regardless (counted in
+        :attr:`recoveries`; 0 disables this).
 
         ``dt = 0`` (the heel-strike sample itself) only updates. ``v_hip`` and ``hip_travel``
         (its integral since the start) override the constant v_x^Hip given to :meth:`start`
@@ -107,8 +119,15 @@ class SlipEKF:
         nis = math.inf if S_inv is None else float(innovation @ S_inv @ innovation)
         self.last_nis = nis
         if not nis <= self.cfg.gate_chi2:
-            self.rejected += 1
-            return False
+            if math.isnan(self._reject_since):
+                self._reject_since = self.elapsed
+            recovery = self.cfg.gate_recovery_time
+            if (S_inv is None or recovery <= 0.0
+                    or self.elapsed - self._reject_since < recovery - 1e-9):
+                self.rejected += 1
+                return False
+            self.recoveries += 1
+        self._reject_since = math.nan
         # the update of filterpy's ExtendedKalmanFilter.update (Joseph form), reusing the S^-1
         # the gate needed instead of recomputing it (cost per sample)
         K = PHT @ S_inv
