@@ -93,11 +93,11 @@ def test_compiled_kernel_matches_the_numpy_reference(v_d: float | None) -> None:
 def test_matches_an_independent_fine_explicit_reference() -> None:
     k, p, fz = _patch()
     sd = np.array([0.02, 0.0])
-    ref = _symplectic_euler(k, p, fz, 0.04, 5e-7, sd)
-    ref_ms = ref.reshape(40, -1).mean(axis=1)
-    got = _friction_ms(VerletLugreNetwork(k, p, fz), 40, sd)
+    ref = _symplectic_euler(k, p, fz, 0.03, 2e-6, sd)  # first order: 7e-5 off at 2 µs
+    ref_ms = ref.reshape(30, -1).mean(axis=1)
+    got = _friction_ms(VerletLugreNetwork(k, p, fz), 30, sd)
     assert ref_ms.max() > 0.9 * 0.57 * fz.sum()  # the patch reached sliding
-    assert np.max(np.abs(got - ref_ms)) < 0.01 * np.max(np.abs(ref_ms))
+    assert np.max(np.abs(got - ref_ms)) < 1e-3 * np.max(np.abs(ref_ms))
 
 
 def test_the_step_error_falls_with_the_step_and_is_small() -> None:
