@@ -122,3 +122,33 @@ def test_heel_strike_is_gentle_on_dry_floor(normal_1khz):
             assert fn[k:e][(rel > 0.03) & (rel < 0.3)].min() > 0.35
             n_checked += 1
     assert n_checked >= 4
+
+
+def test_dynamic_similarity_is_the_identity_for_the_reference_leg():
+    from gait_sim.core.controller import GaitController, GaitParams
+    from gait_sim.core.gait_reference import GaitReference
+
+    ref = GaitReference.load()
+    p = GaitParams()
+    ctl = GaitController(ref, p, leg_length=p.reference_leg_length)
+    for v in (1.0, 1.2, 1.7):
+        assert ctl.stride_time(v) == p.stride_time(ref, v)          # bit for bit
+    # a longer leg at the same speed: Froude-equivalent speed v sqrt(L0/L), times x sqrt(L/L0)
+    # -> stride time x (L/L0)^(3/4), thigh excursion x (L0/L)^(1/4) above the reference speed
+    tall = GaitController(ref, p, leg_length=1.2 * p.reference_leg_length)
+    assert tall.stride_time(1.2) == pytest.approx(p.stride_time(ref, 1.2) * 1.2**0.75)
+    assert tall.excursion_scale(1.7) == pytest.approx(ctl.excursion_scale(1.7) * 1.2**-0.25)
+
+
+@pytest.mark.parametrize("speed", [1.0, 1.5])
+def test_tall_subject_walks_without_dry_floor_slips(speed):
+    """1.85 m / 90 kg: without the leg-length scaling of the gait clock its heels skid on the
+    dry floor at every few strikes (8 slips in 8 s at 1.0 m/s)."""
+    from gait_sim.core.anthropometrics import subject_from_height_mass
+
+    tr = Trial(TrialConfig(duration=6.0, rate=100.0, speed=speed, noisy=False,
+                           subject=subject_from_height_mass(1.85, 90.0)))
+    for _ in tr.blocks():
+        pass
+    assert tr.summary.outcome == "normal"
+    assert tr.summary.slips == []

@@ -97,6 +97,8 @@ class GaitParams:
     preswing_ramp: float = 0.03        # [-] phase over which the pre-swing gains fade in
 
     scale_with_speed: bool = True      # scale the thigh excursion with sqrt(v / v_ref)
+    dynamic_similarity: bool = True    # scale stride time and excursion with the leg length
+    reference_leg_length: float = 0.9278  # [m] leg the gait was tuned for (config/subject.yaml)
     start_speed: float = 1.1           # [m/s] the trial starts at this speed ...
     speed_ramp_time: float = 3.0       # [s] ... and ramps linearly to ``speed``
 
@@ -136,10 +138,30 @@ class GaitController:
         self.toe_off_phase = (ref.stance_fraction if params.toe_off_phase <= 0.0
                               else params.toe_off_phase)
         self.p = params
-        self.T = params.stride_time(ref, params.commanded_speed(0.0))
+        # dynamic similarity (Froude number v² / (g L), Alexander 1989): a subject of leg
+        # length L walking at v moves like the reference subject (L_0) at v sqrt(L_0 / L),
+        # with its times scaled by sqrt(L / L_0); identity for L = L_0
+        size = leg_length / params.reference_leg_length if params.dynamic_similarity else 1.0
+        self._speed_factor = 1.0 / math.sqrt(size)
+        self._time_factor = math.sqrt(size)
+        self.T = self.stride_time(params.commanded_speed(0.0))
         self.state = ControllerState()
         self._thigh_mean = float(ref.coefficients["thigh"][0])
         self._kernel_par: Array | None = None
+
+    def equivalent_speed(self, speed: float) -> float:
+        """The reference subject's speed with the same Froude number as ``speed``."""
+        return speed * self._speed_factor
+
+    def stride_time(self, speed: float) -> float:
+        """Stride time of this subject at ``speed`` (reference stride time scaled)."""
+        return self.p.stride_time(self.ref, self.equivalent_speed(speed)) * self._time_factor
+
+    def excursion_scale(self, speed: float) -> float:
+        """Thigh excursion scale: stride length grows with sqrt(equivalent speed)."""
+        if not self.p.scale_with_speed:
+            return 1.0
+        return max(1.0, math.sqrt(self.equivalent_speed(speed) / self.ref.speed))
         self._kernel_tables: Array | None = None
 
     def torques_compiled(self, t: float, q: Array, v: Array, com: Array, com_vel: Array,
@@ -157,7 +179,7 @@ class GaitController:
             self._kernel_tables = np.array([tabs["knee"], tabs["ankle"], tabs["thigh"]],
                                            dtype=float)
         v_cmd = p.commanded_speed(t)
-        amp = max(1.0, math.sqrt(v_cmd / self.ref.speed)) if p.scale_with_speed else 1.0
+        amp = self.excursion_scale(v_cmd)
         state = np.array([
             t, st.t_hs, self.T, v_cmd, amp, 0.0 if st.lead == "left" else 1.0,
             1.0 if st.swing["left"] else 0.0, 1.0 if st.swing["right"] else 0.0,
@@ -178,7 +200,7 @@ class GaitController:
                       slipping: dict[str, bool]) -> list[tuple[str, str]]:
         """Advance the gait state machine; returns controller events (side, name)."""
         st = self.state
-        self.T = self.p.stride_time(self.ref, self.p.commanded_speed(t))
+        self.T = self.stride_time(self.p.commanded_speed(t))
         events: list[tuple[str, str]] = []
         for side in SIDES:
             phi = self.phase(side, t)
@@ -228,8 +250,7 @@ class GaitController:
         th = q[2:].tolist()
         om = v[2:].tolist()
         rate = 1.0 / self.T
-        amp = (max(1.0, math.sqrt(p.commanded_speed(t) / ref.speed)) if p.scale_with_speed
-               else 1.0)
+        amp = self.excursion_scale(p.commanded_speed(t))
         stance = [s for s in SIDES if not st.swing[s]]
         torso = p.kp_torso * (p.hat_lean - th[HAT]) - p.kd_torso * om[HAT]
         swing_hip_total = 0.0

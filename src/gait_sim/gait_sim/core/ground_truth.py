@@ -69,6 +69,8 @@ class FootTruth:
     candidate_x: float = 0.0          # [m] x_s at that time
     onset_x: float = 0.0              # [m] x_s at the onset of the current slip
     candidate_load: float = 0.0       # [N] largest normal force since the candidate onset
+    candidate_mu: float = 0.0         # [-] μ_d under the foot at the candidate onset
+    onset_mu: float = 0.0             # [-] μ_d under the foot at the onset of the current slip
     max_x_s: float = 0.0              # [m] largest |x_s| this stance
     max_xdot_s: float = 0.0           # [m/s] largest |ẋ_s| this stance
     last: dict[int, float] = field(default_factory=dict)  # event -> time of the previous one
@@ -180,6 +182,7 @@ class TruthTracker:
                 f.candidate_x = f.x_s - f.xdot_s * dt
                 f.max_xdot_s = speed
                 f.candidate_load = fn
+                f.candidate_mu = f.mu_dynamic
             elif not f.slipping and f.candidate >= 0.0:
                 f.max_xdot_s = max(f.max_xdot_s, speed)
                 f.candidate_load = max(f.candidate_load, fn)
@@ -190,6 +193,7 @@ class TruthTracker:
                     f.slipping = True
                     f.slip_onset = f.candidate
                     f.onset_x = f.candidate_x
+                    f.onset_mu = f.candidate_mu
                     f.candidate = -1.0
                     f.below_since = -1.0
                     self._event(f, side, SLIP_ONSET, f.slip_onset, ev)
@@ -215,7 +219,7 @@ class TruthTracker:
         self._event(f, side, SLIP_END, t, ev)
         self.slip_log.append({"side": side, "onset": f.slip_onset, "end": t,
                               "distance": f.x_s - f.onset_x, "peak_speed": f.max_xdot_s,
-                              "mu_dynamic": f.mu_dynamic})
+                              "mu_dynamic": f.onset_mu, "mu_dynamic_end": f.mu_dynamic})
 
     def update_phase(self, t: float, hip_z: float, hat_angle: float, leg_length: float) -> int:
         """Gait phase S1..S4 / FALL (fall is absorbing)."""
