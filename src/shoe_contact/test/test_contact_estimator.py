@@ -163,3 +163,21 @@ def test_image_orientation_and_size() -> None:
     assert img.shape == (6, 2 * 2 + 2 + 2 * 2, 3) and img.dtype == np.uint8
     right_panel = img[:, 6:]
     assert tuple(right_panel[0, 0]) == (220, 50, 47)  # top-left of the map = toe, left
+
+
+@pytest.mark.parametrize("scheme", ["split", "verlet"])
+def test_lugre_mode_follows_the_measured_shear(scheme: str) -> None:
+    # the network's total friction tracks the sensors' tangential force while the load
+    # moves from heel to toe (normal loads change every frame: bristles must stay bounded)
+    est = _est(model="lugre", available_mu=0.5, lugre_scheme=scheme)
+    got, want = [], []
+    for k in range(30):
+        shear = 60.0 + 2.0 * k
+        s, _ = SHOE.frame(1.0 + 0.01 * k, stance_pressure(0.3 + 0.01 * k),
+                          shear=(shear, 5.0), normal_force=650.0)
+        e = est.process(s)
+        got.append(float(e.friction_x.sum()) * e.cell_size**2)
+        want.append(shear)
+    assert np.all(np.isfinite(got))
+    assert np.allclose(got[5:], want[5:], rtol=0.06)
+    assert est.health.level == OK

@@ -176,3 +176,15 @@ def test_exp_neg_and_the_alpha_fallback() -> None:
     assert not net.compiled  # the kernel is specialised to the seed's α = 2
     net.advance(0.005, np.array([0.02, 0.0]))
     assert np.all(np.isfinite(net.u)) and np.abs(net.u).max() > 0.0
+
+
+def test_a_load_drop_clips_the_bristles_to_their_new_reach() -> None:
+    k, p, fz = _patch()
+    net = VerletLugreNetwork(k, p, fz)
+    net.advance(0.02, np.array([0.02, 0.0]))  # sliding: bristles at g f_z / σ0
+    net.set_normal_load(0.1 * fz)
+    reach = p.mu_s * net.f_z / p.sigma0
+    assert np.all(np.hypot(net.z[:, 0], net.z[:, 1]) <= reach * (1 + 1e-12))
+    net.advance(0.02, np.array([0.02, 0.0]))
+    assert np.all(np.isfinite(net.u))
+    assert np.abs(net.total_friction[0]) < 1.5 * p.mu_s * net.f_z.sum()

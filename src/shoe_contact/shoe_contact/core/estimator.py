@@ -25,6 +25,7 @@ from shoe_contact.core.geometry import (
     spring_stiffness,
 )
 from shoe_contact.core.lugre import LugreNetwork, LugreParams
+from shoe_contact.core.lugre_verlet import VerletLugreNetwork
 from shoe_contact.core.normal_load import (
     NormalLoadConfig,
     NormalLoadModel,
@@ -69,7 +70,9 @@ class EstimatorConfig:
     lugre_density: float = 1040.0  # [kg/m^3]
     lugre_h_max: float = 2e-3  # [s]
     lugre_max_steps: int = 10  # per frame: the real-time budget of the LuGre mode
-    lugre_scheme: str = "split"  # "split" (fast) or "exponential" (accurate, ~10x the cost)
+    #: "split" (fast), "exponential" (accurate, ~10x the cost) or "verlet" (lugre_verlet:
+    #: compiled, converged at its stability-limited step; lugre_max_steps does not apply)
+    lugre_scheme: str = "split"
 
     def validate(self) -> str | None:
         """Return an error message, or None when valid."""
@@ -90,8 +93,9 @@ class EstimatorConfig:
         for name, val, lo, hi in checks:
             if not (np.isfinite(val) and lo <= val <= hi):
                 return f"{name} must be in [{lo}, {hi}], got {val}"
-        if self.lugre_scheme not in ("split", "exponential"):
-            return f"lugre_scheme must be 'split' or 'exponential', got {self.lugre_scheme!r}"
+        if self.lugre_scheme not in ("split", "exponential", "verlet"):
+            return (f"lugre_scheme must be 'split', 'exponential' or 'verlet', got "
+                    f"{self.lugre_scheme!r}")
         if not 1 <= self.lugre_max_steps <= 100000:
             return f"lugre_max_steps must be in [1, 100000], got {self.lugre_max_steps}"
         if not 1 <= self.dead_cell_frames <= 100000:
@@ -186,7 +190,7 @@ class ContactEstimator:
         self._loc[self._active] = np.arange(self._active.size)
         self._edges = (self._loc[i], self._loc[j], e)
         self._zero_count: FloatArray = np.zeros(0)
-        self._lugre: LugreNetwork | None = None
+        self._lugre: LugreNetwork | VerletLugreNetwork | None = None
         self._last_stamp = float("-inf")
         self.health = Health()
 
@@ -352,9 +356,12 @@ class ContactEstimator:
                 loaded.size, cfg.lugre_density * c * c * h, cfg.lugre_k_total,
                 cfg.lugre_sigma0_total, cfg.lugre_sigma2_total, mu_s, cfg.lugre_mu_c_ratio * mu_s,
                 cfg.lugre_v_s, cfg.lugre_alpha, k_e)
-            self._lugre = LugreNetwork(spring_stiffness(loaded.size, i, j, e, k_e), params,
-                                       np.maximum(f_z, 0.0) + 1e-9, h_max=cfg.lugre_h_max,
-                                       scheme=cfg.lugre_scheme)
+            k_op = spring_stiffness(loaded.size, i, j, e, k_e)
+            if cfg.lugre_scheme == "verlet":
+                self._lugre = VerletLugreNetwork(k_op, params, np.maximum(f_z, 0.0) + 1e-9)
+            else:
+                self._lugre = LugreNetwork(k_op, params, np.maximum(f_z, 0.0) + 1e-9,
+                                           h_max=cfg.lugre_h_max, scheme=cfg.lugre_scheme)
             dt = 0.0
         net = self._lugre
         net.set_normal_load(np.maximum(f_z, 0.0))
@@ -364,7 +371,9 @@ class ContactEstimator:
             bend = -net.p.k_b * (net.u - net.s[None, :]).sum(axis=0)
             err = np.asarray(tangential, dtype=float) - (-bend)
             s_dot = -err / (net.p.k_b * net.n) / dt
-            net.advance(dt, s_dot, max_steps=cfg.lugre_max_steps)
+            # verlet is explicit: its step stays at the stability-limited h (no step budget)
+            net.advance(dt, s_dot, max_steps=None if isinstance(net, VerletLugreNetwork)
+                        else cfg.lugre_max_steps)
         slipping = net.slipping() & loaded
         fz_load = f_z[loaded]
         whole = bool(slipping[loaded].all()) and fz_load.size > 0

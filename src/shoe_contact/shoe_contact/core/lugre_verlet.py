@@ -366,11 +366,22 @@ class VerletLugreNetwork:
                                  p.v_s, p.alpha, v_d])
 
     def set_normal_load(self, f_z: FloatArray) -> None:
-        """Update the per-beam normal load (floored at a tiny positive value)."""
+        """Update the per-beam normal load (floored at a tiny positive value).
+
+        The bristles are clipped to the new reach |z| <= μ_S f_z / σ0: the exact flow never
+        leaves it, and a bristle left beyond it after a load drop would make the explicit
+        σ1 c z term of the next kick arbitrarily large (c grows as 1 / f_z).
+        """
         f = np.asarray(f_z, dtype=float)
         if f.shape != (self.n,) or not np.all(np.isfinite(f)):
             raise ModelParameterError(f"need {self.n} finite normal loads")
         self.f_z = np.maximum(f, 1e-9 * max(float(np.max(f)) if f.size else 0.0, 1e-9))
+        if hasattr(self, "_z"):
+            reach = self.p.mu_s * self.f_z / self.p.sigma0
+            mag = np.hypot(self._z[0], self._z[1])
+            over = mag > reach
+            if over.any():
+                self._z[:, over] *= reach[over] / mag[over]
 
     def advance(self, duration: float, s_dot: FloatArray, max_steps: int | None = None) -> int:
         """Integrate ``duration`` seconds in equal steps <= h_max; returns the step count.
