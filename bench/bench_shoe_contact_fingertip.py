@@ -16,9 +16,11 @@ transient / steady cycles against the seed, the ring order (Fig. 3.6) and the pr
 (Fig. 3.8).
 
 --compare integrates the same network with an independent fine explicit scheme (symplectic
-Euler, exact bristle update, dt 2e-6 and 4e-6 s) and prints, for the LuGre integrators of
-the package, the CPU real-time factor, the friction error in the first loading (before the
-first slip) and the stick-slip amplitude / period against that reference (a few minutes).
+Euler, exact bristle update, numpy, dt --ref-dt = 2e-6 s; first order, 5e-7 s is ~4x
+closer) and prints, for the verlet scheme at h, h/2, h/4 (and with --with-old-schemes the
+exponential and modal schemes), the CPU real-time factor, the friction error in the first
+loading (before the first slip) and the stick-slip amplitude / period (about a minute of
+CPU per simulated second for the reference at 2e-6 s).
 """
 
 from __future__ import annotations
@@ -65,6 +67,8 @@ def main() -> None:
     ap.add_argument("--sigma1-decay-velocity", type=float, default=None,
                     help="[m/s] v_d of sigma1(v) = sigma1 exp(-(v/v_d)^2) (Olsson et al. 1998)")
     ap.add_argument("--k-total", type=float, default=None, help="[N/m] total bending k_b")
+    ap.add_argument("--ref-dt", type=float, default=2e-6,
+                    help="[s] step of the --compare symplectic-Euler reference (first order)")
     ap.add_argument("--with-old-schemes", action="store_true",
                     help="--compare also runs the exponential and modal schemes (minutes)")
     ap.add_argument("--readings", action="store_true",
@@ -87,7 +91,8 @@ def main() -> None:
         _lumped_study(setup)
         return
     if args.compare:
-        _compare(setup, args.duration if args.duration != 6.0 else 4.0, args.with_old_schemes)
+        _compare(setup, args.duration if args.duration != 6.0 else 4.0, args.with_old_schemes,
+                 args.ref_dt)
         return
     if args.readings:
         _readings(args.duration if args.duration != 6.0 else 12.0)
@@ -298,7 +303,8 @@ def _lumped_study(setup: FingertipSetup) -> None:
         print(f"  {label:50s}: {cycles(mass, k, s2)}")
 
 
-def _compare(setup: FingertipSetup, duration: float, with_old: bool = False) -> None:
+def _compare(setup: FingertipSetup, duration: float, with_old: bool = False,
+             ref_dt: float = 2e-6) -> None:
     import time
 
     from shoe_contact.core.lugre_modal import ModalLugreNetwork
@@ -307,11 +313,11 @@ def _compare(setup: FingertipSetup, duration: float, with_old: bool = False) -> 
     n = round(duration / 0.01)
     t: np.ndarray = np.asarray(0.01 * np.arange(1, n + 1), dtype=np.float64)
     runs: dict[str, tuple[np.ndarray, float]] = {}
-    for dt in (2e-6,):
+    for dt in (ref_dt,):
         t0 = time.process_time()
         runs[f"explicit dt {dt:g} s"] = (_explicit_reference(setup, duration, dt),
                                          time.process_time() - t0)
-    ref = runs["explicit dt 2e-06 s"][0]
+    ref = runs[f"explicit dt {ref_dt:g} s"][0]
     import dataclasses
 
     from shoe_contact.core.lugre_verlet import warm_up
@@ -345,7 +351,7 @@ def _compare(setup: FingertipSetup, duration: float, with_old: bool = False) -> 
     load = t < first - 0.1
     print(f"fingertip (m = {setup.density * setup.beam_side**2 * setup.beam_height:.2e} kg per "
           f"beam, sigma2 {setup.sigma2_total:g} N s/m) integrators against the explicit dt "
-          f"2e-6 s reference over {duration:g} s "
+          f"{ref_dt:g} s reference over {duration:g} s "
           f"(loading phase t < {first - 0.1:.2f} s; load average {os.getloadavg()[0]:.1f})")
     for label, (f, cpu) in runs.items():
         c = stick_slip_cycles(t, f, min_drop=0.5)
