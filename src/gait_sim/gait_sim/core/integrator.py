@@ -75,7 +75,7 @@ class StepResult:
 class Prepared:
     """Kinematics of the current state shared by the controller and the step."""
 
-    com_points: PointKinematics
+    com_points: PointKinematics | None   # link COMs (the compiled path keeps them in kin)
     sole: PointKinematics
     com: Array
     com_vel: Array
@@ -211,12 +211,10 @@ class Integrator:
         kin = _kernels.kinematics(self.q, self.v, self._oa, self._ob, self._com_w,
                                   self.n_sole)
         npts = self._npts
-        pc = PointKinematics(pos=kin[:7, 0:2], vel=kin[:7, 2:4], jx=kin[:7, 6:13],
-                             jz=kin[:7, 13:20], acc_bias=kin[:7, 4:6])
         ps = PointKinematics(pos=kin[7:npts, 0:2], vel=kin[7:npts, 2:4], jx=kin[7:npts, 6:13],
                              jz=kin[7:npts, 13:20], acc_bias=kin[7:npts, 4:6])
         row = kin[npts + 1]
-        return Prepared(com_points=pc, sole=ps, com=kin[npts, 0:2], com_vel=kin[npts, 2:4],
+        return Prepared(com_points=None, sole=ps, com=kin[npts, 0:2], com_vel=kin[npts, 2:4],
                         kin=kin, ankle_x=(float(row[0]), float(row[1])))
 
     def _step_compiled(self, tau: Array, kp: Array, kd: Array, q_ext: Array | None,
@@ -227,10 +225,9 @@ class Integrator:
             prep = self._prepare_compiled()
         assert prep.kin is not None
         mu0, patches = self._floor_arrays()
+        # tau/kp/kd/q_ext are fresh contiguous float arrays (controller, harness)
         state, cont = _kernels.implicit_step(
-            q, v, prep.kin, np.ascontiguousarray(tau, dtype=float),
-            np.ascontiguousarray(kp, dtype=float), np.ascontiguousarray(kd, dtype=float),
-            self._zero_ext if q_ext is None else np.ascontiguousarray(q_ext, dtype=float),
+            q, v, prep.kin, tau, kp, kd, self._zero_ext if q_ext is None else q_ext,
             h, self._mass, self._inertia, self._B, self.n_sole, self._cpar, mu0, patches,
             self._k_anchor, self._k_sliding, self._k_dir, self._shoe_x, self._shoe_z,
             self._heel_pt)
@@ -241,8 +238,9 @@ class Integrator:
         self.q = state[1]
         if abs(self.q[1]) > 10.0:
             raise SimulationError("state diverged (hip left the scene)")
+        modes = cont[:, 6:8] > 0.5
         cf = ContactForces(force=cont[:, 0:2], stiffness=cont[:, 2:4], damping=cont[:, 4:6],
-                           in_contact=cont[:, 6] > 0.5, sliding=cont[:, 7] > 0.5,
+                           in_contact=modes[:, 0], sliding=modes[:, 1],
                            mu_static=cont[:, 8], mu_dynamic=cont[:, 9])
         load = state[3]
         return StepResult(q=q, v=v, accel=accel, sole=prep.sole, contact=cf,
@@ -282,6 +280,7 @@ class Integrator:
         w[pd] = kd + hkp
         # generalized forces: gravity and velocity products of the link COMs (J̇q̇ = -bias)
         g14 = g[:14]
+        assert prep.com_points is not None
         np.multiply(prep.com_points.acc_bias.ravel(), self._neg_m2, out=g14)
         g14 -= self._gravity_rows
         gc = cf.force - h * cf.stiffness * pk.vel     # explicit contact force minus h K J v
