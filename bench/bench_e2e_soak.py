@@ -1,6 +1,18 @@
-"""Soak of the 1 kHz control chain: lost messages, memory over time, safety events.
+"""Soak of the 1 kHz control chain or the whole graph: lost messages, memory, safety events.
 
     python bench/bench_e2e_soak.py [--minutes 0.5] [--per-node] [--rate 1000] [--bag TRIAL]
+    python bench/bench_e2e_soak.py --graph full [--minutes 10] [--bag bags/X_1khz.mcap] [--nice N]
+
+``--graph full``: config/pipeline_full.yaml as ``slip_pipeline launch`` starts it (4 ingest
+processes, control, left_contact, right_contact, rokad), fed by ``slip_bag play --loop
+--clock`` of a 1 kHz bag's raw sensor topics at 1x (every pass shifted in time: stamps never
+go back), ROKAD armed. Counted per stage from the nodes' own /diagnostics counters (no extra
+subscription to the 1 kHz topics, so the bench adds almost no load): raw samples played ->
+received by the ingest nodes -> LegImu / SmartShoe published -> received by the detectors /
+contact estimators -> SlipState / ContactPatch -> received by balance_controller ->
+AssistCommand published -> received by this process and taken by rokad_driver -> CAN frames
+(driver tx/rx, CRC and counter errors); RSS and CPU of every process every ``--every``
+seconds; safety events as below. Default ``--graph chain`` is the control chain soak:
 
 The chain of bench_e2e_latency.py, run for ``--minutes`` (default 0.5 so ``make bench``
 stays short; the issue's figure is ``--minutes 10``): LegImu of both legs at ``--rate`` per
@@ -126,8 +138,14 @@ def main() -> None:
     ap.add_argument("--nice", type=int, default=0,
                     help="slip_pipeline --nice for the graph processes and their autogroups, "
                     "setpriority for this one (default 0)")
+    ap.add_argument("--graph", choices=("chain", "full"), default="chain",
+                    help="chain: LegImu -> control -> rokad (default); full: pipeline_full.yaml "
+                    "fed by slip_bag play --loop of a 1 kHz bag")
     args = ap.parse_args()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    if args.graph == "full":
+        full_graph_soak(args)
+        return
     lat = _latency_module()
 
     import rclpy
@@ -347,6 +365,336 @@ def main() -> None:
         print(f"    {series[0]:7.1f} -> {series[-1]:7.1f} (max {np.nanmax(series):7.1f})  "
               f"CPU {used:7.1f} s  {key}")
     print(f"  load average at the end {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    sys.stdout.flush()
+
+
+FULL_BAG = ROOT / "bags" / "slip_mu0.05_recovered_right_1khz.mcap"
+SIDES = ("left", "right")
+
+
+def _label(pid: int) -> str:
+    """A readable name of a graph process (its --process group or executable + namespace)."""
+    try:
+        argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+    except OSError:
+        return f"pid {pid}"
+    args = [a.decode(errors="replace") for a in argv if a]
+    if "--process" in args:
+        return args[args.index("--process") + 1]
+    ns = next((a.split(":=")[1] for a in args if a.startswith("__ns:=")), "")
+    exe = Path(args[0]).name if args else "?"
+    if exe.startswith("python") and len(args) > 1:
+        exe = Path(args[1]).name
+    return f"{ns.strip('/')}_{exe}" if ns else exe
+
+
+def full_graph_soak(args: argparse.Namespace) -> None:
+    """``--graph full``: config/pipeline_full.yaml live at 1x from a looped 1 kHz bag."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.context import Context
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+    from slip_bringup.core.graph import load_graph
+    from slip_bringup.node_utils import make_executor
+
+    from slip_msgs.msg import AssistCommand, RokadState
+    from slip_msgs.srv import RokadRequest
+
+    sys.path.insert(0, str(ROOT / "bench"))
+    from bench_e2e_replay import counts, graph_inputs
+
+    bag = Path(args.bag) if args.bag else FULL_BAG
+    graph = ROOT / "config" / "pipeline_full.yaml"
+    dec = {s: 1 for s in SIDES}
+    for spec in load_graph(graph).nodes:
+        if spec.executable == "shoe_ingest":
+            dec[spec.namespace.strip("/")] = int(dict(spec.parameters).get("decimation", 1))
+    inputs = graph_inputs(bag)
+    _, dur = counts(bag)
+    tmp = Path(tempfile.mkdtemp(prefix="e2e_soak_full_"))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), PYTHONUNBUFFERED="1")
+    print(f"bench_e2e_soak --graph full: {args.minutes:g} min of {bag.name} ({dur:.2f} s, "
+          f"{len(inputs)} raw topics, looped with shifted stamps) at 1x through {graph.name}, "
+          f"domain {DOMAIN}, nice {args.nice}, load average "
+          f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
+    if args.nice:
+        os.setpriority(os.PRIO_PROCESS, 0, args.nice)
+    plog = (tmp / "pipeline.log").open("w")
+    pipe = subprocess.Popen(["slip_pipeline", "launch", str(graph), "--nice", str(args.nice)],
+                            env=env, stdout=plog, stderr=subprocess.STDOUT,
+                            start_new_session=True)
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN)
+    node = rclpy.create_node("e2e_soak_probe", context=ctx)
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    diag: dict[str, dict[str, str]] = {}
+    lock = threading.Lock()
+
+    def on_diag(arr: DiagnosticArray) -> None:
+        with lock:
+            for st in arr.status:
+                diag[st.name] = {v.key: v.value for v in st.values}
+
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 100)
+    got = {"assist": 0}
+
+    def on_assist(_data: bytes) -> None:
+        got["assist"] += 1
+
+    node.create_subscription(AssistCommand, "/rokad/assist_command", on_assist, qos, raw=True)
+    safety_events: list[str] = []
+    rokad = {"state": -1, "flags": 0, "stale_command_samples": 0, "states": 0}
+    names = {0: "DISARMED", 1: "ARMED", 2: "ASSISTING", 3: "FAULT", 4: "ESTOP"}
+    last_ev = [""]
+    t_start = [time.time()]
+
+    def on_state(msg: RokadState) -> None:
+        rokad["states"] += 1
+        rokad["state"], rokad["flags"] = int(msg.state), int(msg.fault_flags)
+        if msg.fault_flags & ~RokadState.FAULT_STALE_COMMAND == 0 and msg.fault_flags:
+            rokad["stale_command_samples"] += 1
+        boot = msg.state == RokadState.STATE_DISARMED and msg.last_safety_event.startswith("boot")
+        bad = not boot and (msg.state in (RokadState.STATE_FAULT, RokadState.STATE_ESTOP) or (
+            msg.fault_flags & ~RokadState.FAULT_STALE_COMMAND))
+        ev = (f"{names.get(int(msg.state), msg.state)} flags 0x{msg.fault_flags:x}: "
+              f"{msg.last_safety_event}") if bad else ""
+        if ev and ev != last_ev[0]:
+            safety_events.append(f"t+{time.time() - t_start[0]:.1f} s {ev}")
+        last_ev[0] = ev
+
+    node.create_subscription(RokadState, "/rokad/state", on_state, qos)
+    clock_ns = [0]
+
+    def on_clock(msg: Clock) -> None:
+        clock_ns[0] = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+
+    node.create_subscription(Clock, "/clock", on_clock, 10)
+    ex = make_executor(context=ctx)
+    ex.add_node(node)
+
+    def spin() -> None:
+        with contextlib.suppress(ExternalShutdownException):
+            ex.spin()
+
+    spinner = threading.Thread(target=spin, daemon=True)
+    spinner.start()
+    clock_stop = threading.Event()
+
+    def clock_on() -> None:
+        """/clock on after the player stopped: the graph's timers (diagnostics) run on it."""
+        pub = node.create_publisher(Clock, "/clock", QoSProfile(
+            depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        base, t_base = clock_ns[0], time.monotonic_ns()
+        while not clock_stop.wait(0.01):
+            sec, nsec = divmod(base + time.monotonic_ns() - t_base, 1_000_000_000)
+            msg = Clock()
+            msg.clock.sec, msg.clock.nanosec = sec, nsec
+            pub.publish(msg)
+
+    def val(name: str, key: str) -> int:
+        with lock:
+            v = diag.get(name, {}).get(key, "")
+        return int(v) if v.lstrip("-").isdigit() else -1
+
+    def stages() -> dict[str, int]:
+        out: dict[str, int] = {}
+        for s in SIDES:
+            with lock:
+                imu = [k for k in diag if k.startswith(f"imu_ingest: {s} ") and
+                       not k.endswith("frames")]
+                shoe = [k for k in diag if k.startswith(f"shoe_ingest: {s} ") and
+                        not k.endswith("frames")]
+            out[f"{s} raw IMU samples in"] = sum(val(k, "accepted") + val(k, "rejected")
+                                                 for k in imu)
+            out[f"{s} raw shoe samples in"] = sum(val(k, "accepted") + val(k, "rejected")
+                                                  for k in shoe)
+            out[f"{s} LegImu out"] = val(f"imu_ingest: {s} frames", "frames")
+            out[f"{s} LegImu in (detector samples)"] = val(f"slip_detector: {s}", "samples")
+            out[f"{s} LegImu sequence gaps"] = val(
+                f"slip_detector: {s}", "sequence gaps (LegImu lost upstream or in the queue)")
+            frames = val(f"shoe_ingest: {s} frames", "frames")
+            out[f"{s} SmartShoe out"] = -(-frames // dec[s]) if frames >= 0 else -1
+            out[f"{s} SmartShoe in (contact)"] = val(f"contact_estimator: {s}", "frames_in")
+            out[f"{s} SlipState in (balance)"] = val("balance_controller: recovery",
+                                                     f"slip_states_in_{s}")
+            out[f"{s} ContactPatch in (balance)"] = val("balance_controller: recovery",
+                                                        f"contact_patches_in_{s}")
+        out["AssistCommand out (balance)"] = val("balance_controller: recovery",
+                                                 "assist_commands_out")
+        out["AssistCommand in (bench)"] = got["assist"]
+        for k in ("rejected_commands", "expired_on_arrival", "tx", "rx", "crc_errors",
+                  "counter_errors", "error_frames"):
+            out[f"driver {k}"] = val("rokad_driver: ROKAD link", k)
+        out["device send_errors"] = val("rokad_sim: simulated ROKAD", "send_errors")
+        out["device limit_violations"] = val("rokad_sim: simulated ROKAD", "limit_violations")
+        return out
+
+    def snapshot() -> tuple[dict[str, float], dict[str, float]]:
+        pids = {_label(p): p for p in descendants(pipe.pid)
+                if _label(p) not in ("slip_pipeline",)}
+        pids["bench probe"] = os.getpid()
+        if play is not None and play.poll() is None:
+            pids["slip_bag play"] = play.pid
+        return ({k: rss_mib(p) for k, p in pids.items()}, {k: cpu_of(p) for k, p in pids.items()})
+
+    def arm(timeout: float = 60.0) -> str:
+        client = node.create_client(RokadRequest, "/rokad/arm")
+        answer = "no answer from /rokad/arm"
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if client.wait_for_service(timeout_sec=1.0):
+                fut = client.call_async(RokadRequest.Request(reason="bench_e2e_soak"))
+                t_end = time.monotonic() + 5.0
+                while not fut.done() and time.monotonic() < t_end:
+                    time.sleep(0.05)
+                res = fut.result() if fut.done() else None
+                if res is not None:
+                    answer = res.message
+                    if res.success:
+                        return f"armed ({answer})"
+            time.sleep(0.5)
+        return f"NOT armed: {answer}"
+
+    play: subprocess.Popen[str] | None = None
+    samples: list[tuple[float, dict[str, float], dict[str, float]]] = []
+    loads: list[tuple[float, ...]] = []
+    play_out = ""
+    try:
+        deadline = time.monotonic() + 180.0
+        while not (node.count_publishers("/rokad/state") >= 1 and all(
+                node.count_subscribers(t) >= 1 for t in inputs)):
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"graph did not come up in 180 s (see {tmp})")
+            time.sleep(0.2)
+        time.sleep(1.0)
+        print(f"ROKAD: {arm()}", flush=True)
+        play = subprocess.Popen(
+            ["slip_bag", "play", str(bag), "--loop", "--clock", "--topics", *inputs,
+             "--wait-for-subscribers", "1", "--settle", "0.5", "-q"], env=env,
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        t0 = time.time()
+        t_start[0] = t0
+        rss0, cpu0 = snapshot()
+        samples.append((0.0, rss0, cpu0))
+        loads.append(os.getloadavg())
+        end = t0 + args.minutes * 60.0
+        next_report = t0 + args.every
+        while time.time() < end:
+            time.sleep(min(1.0, max(0.0, end - time.time())))
+            if play.poll() is not None:
+                text = play.stdout.read() if play.stdout else ""
+                raise RuntimeError(f"slip_bag play ended early: {text}")
+            if time.time() >= next_report:
+                next_report += args.every
+                rss, cpu = snapshot()
+                samples.append((time.time() - t0, rss, cpu))
+                loads.append(os.getloadavg())
+                st = stages()
+                print(f"t+{time.time() - t0:5.0f} s LegImu out/in "
+                      f"{st['left LegImu out']}/{st['left LegImu in (detector samples)']} "
+                      f"{st['right LegImu out']}/{st['right LegImu in (detector samples)']}, "
+                      f"SmartShoe {st['left SmartShoe out']}/{st['left SmartShoe in (contact)']} "
+                      f"{st['right SmartShoe out']}/{st['right SmartShoe in (contact)']}, "
+                      f"AssistCommand {st['AssistCommand out (balance)']}/"
+                      f"{st['AssistCommand in (bench)']}, CPU [s] "
+                      + " ".join(f"{k} {v:.0f}" for k, v in cpu.items()) + ", RSS [MiB] "
+                      + " ".join(f"{k} {v:.0f}" for k, v in rss.items())
+                      + f", ROKAD {names.get(rokad['state'])} 0x{rokad['flags']:x}, load "
+                      f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
+        rss1, cpu1 = snapshot()  # the graph's CPU over the played time (play still running)
+        t_cpu = time.time() - t0
+        os.killpg(play.pid, signal.SIGINT)
+        play_out, _ = play.communicate(timeout=120)
+        clocker = threading.Thread(target=clock_on, daemon=True)
+        clocker.start()
+        # drain: the message counters stop moving (diagnostics come at 1 Hz; the CAN link
+        # counters run on: heartbeats and status frames), at most 60 s
+        last, quiet = None, 0.0
+        drain_end = time.time() + 60.0
+        while quiet < 3.0 and time.time() < drain_end:
+            time.sleep(0.5)
+            now_st = {k: v for k, v in stages().items() if not k.startswith(("driver", "device"))}
+            quiet = quiet + 0.5 if now_st == last else 0.0
+            last = now_st
+        final = stages()
+        state_end = f"{names.get(rokad['state'])} flags 0x{rokad['flags']:x}"
+        clock_stop.set()
+    finally:
+        clock_stop.set()
+        if play is not None and play.poll() is None:
+            os.killpg(play.pid, signal.SIGKILL)
+        os.killpg(pipe.pid, signal.SIGINT)
+        try:
+            pipe.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(pipe.pid, signal.SIGKILL)
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        spinner.join(timeout=5.0)
+        plog.close()
+    played: dict[str, int] = {}
+    for line in play_out.splitlines():
+        parts = line.split()
+        if len(parts) == 2 and parts[0].startswith("/") and parts[1].isdigit():
+            played[parts[0]] = int(parts[1])
+    summary = next((ln for ln in play_out.splitlines() if "published" in ln), play_out[-300:])
+    print(f"== full-graph soak {t_cpu:.0f} s at 1x: {summary.strip()}")
+    print(f"  {'stage':44s} {'count':>10s}")
+    lost_total = 0
+    for s in SIDES:
+        raw_imu = sum(v for t, v in played.items() if t.startswith(f"/{s}/imu/"))
+        raw_shoe = sum(v for t, v in played.items() if t.startswith(f"/{s}/shoe/"))
+        pairs = [
+            (f"{s} raw IMU samples played", raw_imu, f"{s} raw IMU samples in"),
+            (f"{s} raw shoe samples played", raw_shoe, f"{s} raw shoe samples in"),
+            (f"{s} LegImu out", final[f"{s} LegImu out"], f"{s} LegImu in (detector samples)"),
+            (f"{s} SlipState out (= detector samples)", final[f"{s} LegImu in (detector samples)"],
+             f"{s} SlipState in (balance)"),
+            (f"{s} SmartShoe out", final[f"{s} SmartShoe out"], f"{s} SmartShoe in (contact)"),
+            (f"{s} ContactPatch out (one per SmartShoe)", final[f"{s} SmartShoe in (contact)"],
+             f"{s} ContactPatch in (balance)"),
+        ]
+        for what, n_out, key in pairs:
+            lost = n_out - final[key]
+            lost_total += max(lost, 0)
+            print(f"  {what:44s} {n_out:10d} -> {key}: {final[key]} (lost {lost})")
+        print(f"  {s} LegImu sequence gaps at the detector: {final[f'{s} LegImu sequence gaps']}")
+    lost = final["AssistCommand out (balance)"] - final["AssistCommand in (bench)"]
+    lost_total += max(lost, 0)
+    print(f"  {'AssistCommand out (balance)':44s} {final['AssistCommand out (balance)']:10d} -> "
+          f"received here {final['AssistCommand in (bench)']} (lost {lost}); driver rejected "
+          f"{final['driver rejected_commands']}, expired on arrival "
+          f"{final['driver expired_on_arrival']}")
+    print(f"  CAN: driver tx {final['driver tx']} rx {final['driver rx']} frames, CRC errors "
+          f"{final['driver crc_errors']}, counter errors {final['driver counter_errors']}, error "
+          f"frames {final['driver error_frames']}; device send errors "
+          f"{final['device send_errors']}, limit violations {final['device limit_violations']}")
+    print(f"  messages lost over the counted stages: {lost_total} (the raw -> ingest stage "
+          "counts what the ingest nodes received; frames the aligner cannot complete are not "
+          "losses: see unmatched in its diagnostics)")
+    print(f"  safety events (FAULT/ESTOP or a fault flag other than STALE_COMMAND): "
+          f"{len(safety_events)}; ROKAD at the end {state_end}; /rokad/state samples with only "
+          f"STALE_COMMAND {rokad['stale_command_samples']} of {rokad['states']}")
+    for ev in safety_events[:10]:
+        print(f"    {ev}")
+    print(f"  RSS [MiB] every {args.every:g} s, and CPU [cores] over the {t_cpu:.0f} s played:")
+    graph_cores = 0.0
+    for key in samples[0][1]:
+        series = [smp[1].get(key, float("nan")) for smp in samples] + [rss1.get(key, float("nan"))]
+        cores = (cpu1.get(key, float("nan")) - samples[0][2].get(key, float("nan"))) / t_cpu
+        if key not in ("bench probe", "slip_bag play"):
+            graph_cores += cores
+        print(f"    {key:22s} " + " ".join(f"{v:6.1f}" for v in series)
+              + f"   CPU {cores:.3f}")
+    print(f"  graph CPU without player and bench: {graph_cores:.2f} cores = core-s per bag-s "
+          "(1x)")
+    print("  load average (1, 5, 15 min) at each report: "
+          + "; ".join(", ".join(f"{x:.2f}" for x in ld) for ld in loads)
+          + f"; at the end {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(f"  logs: {tmp}")
     sys.stdout.flush()
 
 

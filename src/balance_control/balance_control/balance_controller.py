@@ -1,6 +1,7 @@
 """balance_controller: capture-point hybrid balance recovery and ROKAD knee assist (seed ch. 6).
 
-Subscribes (both legs, reliable, depth 100, to lose nothing on replay):
+Subscribes (both legs, reliable, to lose nothing on replay; depth 1000 for SlipState, 200
+for ContactPatch, 100 for GaitEvent: a backlog the producers catch up on is not dropped):
     /left/slip_state, /right/slip_state        slip_msgs/SlipState (EKF q1, q2, x_s, xdot_s, v_hip)
     /left/gait_event, /right/gait_event        slip_msgs/GaitEvent (heel strike, toe-off)
     /left/contact_patch, /right/contact_patch  slip_msgs/ContactPatch (contact, COP -> ZMP)
@@ -54,6 +55,16 @@ from slip_msgs.msg import AssistCommand, ContactPatch, GaitEvent, RecoveryTarget
 
 STATE_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100
+)
+#: SlipState: as deep as slip_detector's queue_depth (1 s at 1 kHz): when the process falls
+#: behind, the detector catches up on its LegImu backlog in a burst and a 100-deep reader here
+#: overwrote most of it (a full-graph soak on a loaded host lost 60 % of the SlipStates)
+SLIP_STATE_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000
+)
+#: ContactPatch: 1 s at 200 Hz, for the same reason
+CONTACT_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200
 )
 SIDES = ("left", "right")
 
@@ -151,7 +162,8 @@ class BalanceController(Node):
         for side in SIDES:
             self._subs.append(
                 self.create_subscription(
-                    SlipState, f"/{side}/slip_state", self._slip_cb(side), STATE_QOS, raw=True
+                    SlipState, f"/{side}/slip_state", self._slip_cb(side), SLIP_STATE_QOS,
+                    raw=True,
                 )
             )
             self._subs.append(
@@ -161,12 +173,16 @@ class BalanceController(Node):
             )
             self._subs.append(
                 self.create_subscription(
-                    ContactPatch, f"/{side}/contact_patch", self._contact_cb(side), STATE_QOS,
+                    ContactPatch, f"/{side}/contact_patch", self._contact_cb(side), CONTACT_QOS,
                     raw=True,
                 )
             )
         self._steps = 0
         self._malformed = 0
+        #: messages in and out since start (diagnostics: a soak counts them per stage)
+        self._inputs = {f"{k}_in_{side}": 0 for k in ("slip_states", "contact_patches")
+                        for side in SIDES}
+        self._inputs["assist_commands_out"] = 0
         self._zmp_fallbacks = 0
         self._unavailable = 0
         self._period: dict[str, int] = {}
@@ -209,6 +225,8 @@ class BalanceController(Node):
 
     # -- inputs ------------------------------------------------------------------------------
     def _slip_cb(self, side: str) -> Any:
+        slip_key = f"slip_states_in_{side}"
+
         def on_slip(data: bytes) -> None:
             try:
                 (stamp, in_stance, detected, det_stamp, hs_stamp, x_s, xdot_s, q1, q2, v_hip,
@@ -216,6 +234,7 @@ class BalanceController(Node):
             except (struct.error, IndexError) as err:
                 self._malformed_input(f"SlipState of {len(data)} bytes: {err}")
                 return
+            self._inputs[slip_key] += 1
             accepted = self.recovery.on_slip_state(
                 side, stamp, in_stance, detected, det_stamp, hs_stamp, x_s, xdot_s, q1, q2,
                 v_hip, ekf_active,
@@ -240,12 +259,15 @@ class BalanceController(Node):
         return on_event
 
     def _contact_cb(self, side: str) -> Any:
+        contact_key = f"contact_patches_in_{side}"
+
         def on_contact(data: bytes) -> None:
             try:
                 stamp, in_contact, cop_x, normal_force = read_contact_patch(data)
             except (struct.error, IndexError) as err:
                 self._malformed_input(f"ContactPatch of {len(data)} bytes: {err}")
                 return
+            self._inputs[contact_key] += 1
             self.recovery.on_contact_patch(side, stamp, in_contact, cop_x, normal_force)
 
         return on_contact
@@ -318,6 +340,7 @@ class BalanceController(Node):
         cmd.assist_phase = AssistCommand.ASSIST_NONE
         cmd.duration = self.recovery.config.assist.command_duration
         self._assist_pub.publish(cmd)
+        self._inputs["assist_commands_out"] += 1
 
     def _publish(self, out: RecoveryOutput) -> None:
         stance = out.decision.stance_side
@@ -362,6 +385,7 @@ class BalanceController(Node):
         cmd.torque_limit = a.torque_limit
         cmd.duration = a.duration
         self._assist_pub.publish(cmd)
+        self._inputs["assist_commands_out"] += 1
 
     # -- diagnostics -------------------------------------------------------------------------
     def _reset_period(self) -> None:
@@ -409,6 +433,7 @@ class BalanceController(Node):
             "last_contradiction": self._last_contradiction,
             "rejected_inputs": str(self.recovery.rejected_inputs),
             "malformed_inputs": str(self._malformed),
+            **{k: str(v) for k, v in self._inputs.items()},
             "step_errors": str(self._errors),
             "last_error": self._last_error,
             "median_step_cost_us": f"{median_us:.1f}",

@@ -47,6 +47,7 @@ every ``--flush-period`` seconds.
 from __future__ import annotations
 
 import argparse
+import collections
 import contextlib
 import re
 import signal
@@ -562,6 +563,10 @@ def _sleep_until(target_ns: int, stop: threading.Event) -> None:
             time.sleep(remaining / NS_PER_S)
 
 
+#: publish lateness samples kept for the play summary (a fixed memory bound)
+LATENESS_KEEP = 200_000
+
+
 def _header_first(type_name: str) -> bool:
     """Whether the message type's first field is a std_msgs/Header."""
     cls = message_class(type_name)
@@ -644,7 +649,8 @@ def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
     published = dict.fromkeys(playable, 0)
     passes = 0
     status = 0
-    lateness: list[int] = []
+    # bounded (a --loop soak publishes ~16k messages/s for hours): the newest LATENESS_KEEP
+    lateness: collections.deque[int] = collections.deque(maxlen=LATENESS_KEEP)
     t_first = t_last = t_acked = time.monotonic()
     try:
         waitable = dict(pubs)
@@ -774,7 +780,9 @@ def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
     for topic, n in sorted(published.items()):
         print(f"  {topic}  {n}")
     if lateness:
-        print(f"[slip_bag] timing: {lateness_summary(lateness)}")
+        print(f"[slip_bag] timing: {lateness_summary(list(lateness))}"
+              + (f" (the last {len(lateness)} messages)" if len(lateness) == LATENESS_KEEP
+                 else ""))
     if reader.damage:
         print(f"[slip_bag] damage: {reader.damage}")
     return status
