@@ -114,7 +114,7 @@ def test_blanking_time_delays_the_slip_test_after_heel_strike(slip_walk):
     r = replay(blank, slip_walk.data)
     assert len(r.detections) == 1
     hs, det = r.detections[0]
-    assert det - hs >= 0.016 > replay(CFG, slip_walk.data).detections[0][1] - hs
+    assert det - hs >= 0.016 - 1e-6 > replay(CFG, slip_walk.data).detections[0][1] - hs
 
 
 SLIDE = {"indicator.slide_distance": 0.01, "indicator.slide_speed": 0.2}

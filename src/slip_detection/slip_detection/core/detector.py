@@ -168,6 +168,7 @@ class _Stance:
 
 
 _NAN_COV = np.full(16, math.nan)
+_STAMP_TOLERANCE = 1e-9  # [s] float roundoff of stamp differences (ns resolution)
 
 
 class LegSlipDetector:
@@ -356,7 +357,9 @@ class LegSlipDetector:
         ind = cfg.indicator
         if not in_stance or not math.isnan(st.detection_t):
             return
-        elapsed = b.t - st.t_hs
+        # stamps are floats: 3.56 - 3.53 is 0.0299999..., which must not fall in a 30 ms
+        # blanking (at 100 Hz that moved the first test by a whole sample)
+        elapsed = b.t - st.t_hs + _STAMP_TOLERANCE
         if elapsed < ind.blanking_time:
             return
         if slip_condition(b.a_hx_ind, b.thdd, ind):
@@ -388,7 +391,7 @@ class LegSlipDetector:
             return False
         if math.isnan(st.slide_since):
             st.slide_since = t
-        return t - st.slide_since >= ind.slide_time - 1e-9
+        return t - st.slide_since + _STAMP_TOLERANCE >= ind.slide_time
 
     def _detect(self, now: float) -> None:
         st = self._stance
