@@ -165,7 +165,9 @@ def _readings(duration: float) -> None:
     """Session-3 readings of the garbled Table 3.1/3.2 values (docs: "Table 3.2 read again")."""
     import dataclasses
 
-    base = FingertipSetup()
+    # a quarter of the default step: the E = 2e5 Pa networks' first cycles are not converged
+    # at the default (their amplitude grows over the first cycles; steady cycles are)
+    base = FingertipSetup(step_factor=0.1875)
     # k_b such that k_b in series with sigma0 is the measured stick slope 7.38e4 N/m
     k_series = 1.0 / (1.0 / base.k_total - 1.0 / base.sigma0_total)
     readings = (
@@ -176,13 +178,16 @@ def _readings(duration: float) -> None:
             base, k_total=k_series)),
         ("R3 Olsson sigma1(v), v_d = v_s", dataclasses.replace(
             base, sigma1_decay_velocity=base.v_s)),
-        ("R4 Olsson sigma1(v), v_d = 0.2 v_s", dataclasses.replace(
-            base, sigma1_decay_velocity=0.2 * base.v_s)),
+        # sigma1(v) switching over v_d = 0.4 mm/s needs a much shorter step (0.75: no
+        # cycle at all, 0.1875: 16.4 N / 0.85 s, 0.09: 0.98 s, 0.045: 16.8 N / 1.0 s)
+        ("R4 Olsson sigma1(v), v_d = 0.2 v_s (h = 0.045 * 2/omega_max)", dataclasses.replace(
+            base, sigma1_decay_velocity=0.2 * base.v_s, step_factor=0.045)),
         ("R5 R1 + R2", dataclasses.replace(base, youngs_modulus=2e5, k_total=k_series)),
         ("R6 v_s = 0.04, sigma2 = 0.002 (swapped columns)", dataclasses.replace(
             base, v_s=0.04, sigma2_total=0.002)),
     )
-    print(f"fingertip readings, {duration:g} s each, verlet scheme; seed transient 6.5 N / "
+    print(f"fingertip readings, {duration:g} s each, verlet scheme at h = 0.1875 * 2/omega_max "
+          f"unless stated; seed transient 6.5 N / "
           f"0.145 s, steady 8 N / 0.175 s (20 %: 5.2-7.8 N / 0.116-0.174 s and 6.4-9.6 N / "
           f"0.14-0.21 s); load average {os.getloadavg()[0]:.1f}")
     for label, setup in readings:

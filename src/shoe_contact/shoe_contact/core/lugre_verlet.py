@@ -30,6 +30,12 @@ h = ``step_factor`` * 2 / ω_max (0.75 by default), and made at most (σ1 + σ2)
 that the explicit half of the damping stays monotone. The friction impulse of a step is the
 trapezoid h (f_f(start) + f_f(end)) / 2.
 
+The step bound knows the stiffness, the mass and σ1, not how fast the friction law turns
+with the speed. Measured on the fingertip (docs/shoe_contact.md, "Session 3"): the seed's
+constant σ1 (E = 2 MPa) is converged at the default step; the softer E = 2e5 Pa network's
+first cycles need step_factor <= 0.19, and Olsson's σ1(v) with a small v_d (0.2 v_s) needs
+<= 0.05 (at 0.75 it loses the cycle altogether). Check a new parameter set at h/2 and h/4.
+
 Why this matters here: the symplectic-Euler reference of the previous sessions converged
 only to first order with a large constant (fingertip cycle period 0.54 / 0.51 / 0.50 s at
 dt 4 / 2 / 1 µs), because the stiff linear damping σ1 (σ1/m = 2.3e4 1/s) was evaluated at
