@@ -8,9 +8,10 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
@@ -128,3 +129,98 @@ def test_node_detects_the_slip_and_reports(ros_env, ros_context):
     assert status, "no diagnostics from slip_detector"
     keys = {kv.key for kv in status[-1].values}
     assert {"rate [Hz]", "gating rejects", "time since last sample [s]", "detections"} <= keys
+
+
+def test_node_survives_bad_input_and_recovers_at_the_next_stance(ros_env, ros_context):
+    """NaN samples, a bag loop (stamps jump back), a silent sensor: no crash, no false
+    detection, diagnostics that say so, and the slip after them all is still detected."""
+    rate = 250.0
+    walk = synthetic_walk(n_strides=7, slips={5: SlipSpec()}, gyro_noise=0.01,
+                          accel_noise=0.05, seed=6, rate_hz=rate)
+    hs = walk.heel_strikes
+    t = walk.data[:, 0]
+    data = walk.data.copy()
+    nan_rows = np.nonzero((t > hs[0] + 0.1) & (t < hs[0] + 0.2))[0]  # inside stance 0
+    data[nan_rows, 1:] = np.nan
+    # stream: strides 0-1, then a loop back to the start of the bag (0.6 s of old stamps),
+    # then the rest; before stride 3 the sensor goes silent for 1.2 s of /clock
+    loop_at = int(np.searchsorted(t, hs[1] + 0.2))
+    loop = np.arange(0, int(np.searchsorted(t, t[0] + 0.6)))
+    order = np.concatenate([np.arange(loop_at), loop, np.arange(loop_at, len(t))])
+    silent_after = float(hs[3] - 0.3)
+    cmd = ["slip_detector", "--ros-args", "-r", "__ns:=/left",
+           "--params-file", str(ROOT / "config/subject.yaml"),
+           "--params-file", str(ROOT / "config/slip_detector.yaml"),
+           "-p", "use_sim_time:=true", "-p", f"sample_rate_hz:={rate}"]
+    proc = subprocess.Popen(cmd, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    node = Node("slip_detector_bad_input_test", context=ros_context)
+    states: list[SlipState] = []
+    diags: list[DiagnosticArray] = []
+    state_sub = node.create_subscription(SlipState, "/left/slip_state", states.append, QOS)
+    node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 100)
+    pub = node.create_publisher(LegImu, "/left/imu/leg", QOS)
+    clock = node.create_publisher(Clock, "/clock", 10)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    spin = threading.Thread(target=executor.spin, daemon=True)
+    spin.start()
+    try:
+        end = time.monotonic() + 30.0
+        while pub.get_subscription_count() == 0 or state_sub.get_publisher_count() == 0:
+            assert time.monotonic() < end, "slip_detector did not come up"
+            assert proc.poll() is None, proc.stdout.read() if proc.stdout else ""
+            time.sleep(0.1)
+        clock_ns = T0_NS
+        silenced = False
+        for k, i in enumerate(order):
+            row = data[i]
+            ns = T0_NS + round(float(walk.data[i, 0]) * 1e9)
+            clock_ns = max(clock_ns, ns)
+            if not silenced and k > loop_at + len(loop) and walk.data[i, 0] > silent_after:
+                silenced = True  # 1.2 s of /clock without LegImu
+                for _ in range(24):
+                    clock_ns += 50_000_000
+                    clock.publish(Clock(clock=_stamp(clock_ns)))
+                    time.sleep(0.05)
+                continue
+            if silenced and walk.data[i, 0] <= silent_after + 1.2:
+                continue  # the samples of the silent stretch are lost
+            if k % 3 == 0:
+                clock.publish(Clock(clock=_stamp(clock_ns)))
+            pub.publish(_leg_imu(row, ns, "left"))
+            time.sleep(1.0 / rate)
+        end = time.monotonic() + 10.0
+        while time.monotonic() < end:
+            clock_ns += 50_000_000
+            clock.publish(Clock(clock=_stamp(clock_ns)))
+            time.sleep(0.05)
+            if diags and any(kv.key == "time jumps" for d in diags[-1:] for st in d.status
+                             for kv in st.values) and len(diags) > 8:
+                break
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            out, _ = proc.communicate(timeout=15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate()
+        executor.shutdown()
+        node.destroy_node()
+    assert proc.returncode in (0, -signal.SIGINT), out
+    detections = {(s.heel_strike_stamp.sec, s.heel_strike_stamp.nanosec, s.detection_stamp.sec,
+                   s.detection_stamp.nanosec) for s in states if s.slip_detected}
+    assert len(detections) == 1, f"expected only the slip of stride 5, got {detections}"
+    _, _, dsec, dnsec = detections.pop()
+    det_ns = dsec * 10**9 + dnsec
+    assert 0 <= det_ns - (T0_NS + round(hs[5] * 1e9)) <= 90_000_000
+    status = [st for d in diags for st in d.status if st.name == "slip_detector: left"]
+    silent = [k for k, st in enumerate(status)
+              if st.level == DiagnosticStatus.ERROR and "no LegImu" in st.message]
+    assert silent, "the silent sensor was not reported"
+    # data back after the silence: a warning (recovered, the counters say why), not OK
+    back = [st for st in status[silent[0]:] if st.level == DiagnosticStatus.WARN]
+    assert back and "input problems" in back[0].message
+    last = {kv.key: kv.value for kv in status[-1].values}
+    assert int(last["invalid samples"]) >= len(nan_rows) - 1
+    assert int(last["time jumps"]) >= 1
