@@ -8,8 +8,8 @@ Publishes:
     contact_patch         slip_msgs/ContactPatch, reliable, depth 100, one per SmartShoe
     contact_patch/image   sensor_msgs/Image rgb8, reliable, depth 10: normal pressure (left
                           panel) and stick (green) / slip (red) map (right), toe up; shown by
-                          Foxglove's Image panel and RViz's Image display; one per patch solve
-                          (``patch_rate``)
+                          Foxglove's Image panel and RViz's Image display; on a patch solve,
+                          at most ``image_rate`` (default 10 Hz)
     /diagnostics          diagnostic_msgs/DiagnosticArray at 1 Hz
 
 Patch rate (``patch_rate``, default 25 Hz; 0 = the full model on every frame): the
@@ -25,7 +25,8 @@ lower rate: the normal-load model's σ smoothing and the dead-cell counter
 (``dead_cell_frames``) count solves, not frames, and the LuGre model integrates the time
 between its solves in one call (use ``patch_rate: 0`` with ``model: lugre`` for the
 frame-rate dynamics). With ``patch_rate: 0`` the outputs are those of the estimator on every
-frame, as before.
+frame, as before. A held frame's ContactPatch is the solve's serialized message with the
+stamp and the resultant fields rewritten (no grid conversion per frame).
 
 The model is chosen by the ``model`` parameter (quasi_static = Algorithm 1, lugre =
 Algorithm 2). The contour comes from config/shoe_geometry.yaml (``shoe.contour_x/y``, a left
@@ -41,6 +42,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small matrices: threads on
 
 import dataclasses
 import math
+import struct
 from typing import Any
 
 import numpy as np
@@ -54,6 +56,7 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
 from slip_bringup.node_utils import STATE_QOS, diagnostic_status, run_node
 
@@ -131,6 +134,59 @@ PATCH_RATE_DEFAULT = 25.0
 PATCH_RATE_MAX = 1000.0
 #: [s] a frame this close before the next due solve gets the solve (stamp jitter)
 PATCH_DUE_TOLERANCE = 0.0005
+
+
+#: [Hz] default rate of contact_patch/image (rendering a 296 x 228 image takes ~1 ms here)
+IMAGE_RATE_DEFAULT = 10.0
+
+
+class HeldPatchBytes:
+    """The serialized ContactPatch of the last solve, re-stamped for the held frames.
+
+    A held frame differs from its solve only in header.stamp and the F/T resultant fields
+    (cop, total_force, normal_force, tangential_force, rcof): those are written into a copy
+    of the solve's CDR bytes (XCDR1 little-endian), so the five grids are not converted again
+    (rclpy's publish of a ContactPatch object costs ~0.3 ms here, the copy a few us).
+    """
+
+    _STAMP = struct.Struct("<iI")
+    _RESULTANT = struct.Struct("<9d")
+
+    def __init__(self, data: bytes) -> None:
+        """Take the bytes of a ContactPatch (header.frame_id fixed for the held frames)."""
+        self._buf = bytearray(data)
+        self._offset = 4 + _resultant_offset(memoryview(self._buf)[4:])
+
+    def frame(self, sec: int, nanosec: int, est: PatchEstimate) -> bytes:
+        """The held patch with this stamp and ``est``'s resultant fields."""
+        buf = self._buf
+        self._STAMP.pack_into(buf, 4, sec, nanosec)
+        cx, cy = est.cop
+        fx, fy, fz = est.total_force
+        self._RESULTANT.pack_into(buf, self._offset, float(cx), float(cy), 0.0, float(fx),
+                                  float(fy), float(fz), float(est.normal_force),
+                                  float(est.tangential_force), float(est.rcof))
+        return bytes(buf)
+
+
+def _resultant_offset(b: memoryview) -> int:
+    """Offset of ``cop`` in a ContactPatch CDR body (after the encapsulation header)."""
+    def u32(off: int) -> int:
+        return int.from_bytes(b[off:off + 4], "little")
+
+    off = 8  # header.stamp
+    for _ in range(2):  # header.frame_id, side
+        off = (off + 3) & ~3
+        off += 4 + u32(off)
+    off = ((off + 2 + 3) & ~3) + 8  # model, in_contact; rows, cols
+    off = ((off + 7) & ~7) + 24  # cell_size, origin_x, origin_y
+    for size in (4, 4, 4, 4, 4, 1):  # five float32 grids, cell_state
+        off = (off + 3) & ~3
+        off += 4 + size * u32(off)
+    off = (off + 7) & ~7
+    if off + 72 > len(b):
+        raise ContactModelError(f"ContactPatch of {len(b) + 4} bytes is truncated")
+    return off
 
 
 def validate_patch_rate(rate: float) -> str | None:
@@ -273,6 +329,11 @@ class ContactEstimatorNode(Node):
                                                      step=0.0)]))
         self.declare_parameter("publish_image", True, ParameterDescriptor(
             description="publish contact_patch/image (one per patch solve)"))
+        self.declare_parameter("image_rate", IMAGE_RATE_DEFAULT, ParameterDescriptor(
+            description="[Hz] of stamp time: contact_patch/image at most this often, on a patch "
+                        "solve (0 = every solve); a display needs no more",
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=PATCH_RATE_MAX,
+                                                     step=0.0)]))
         self.declare_parameter("image_scale", 8, ParameterDescriptor(
             description="pixels per beam in the image", integer_range=[
                 IntegerRange(from_value=1, to_value=64, step=1)]))
@@ -293,7 +354,8 @@ class ContactEstimatorNode(Node):
             raise ContactModelError(f"contact_estimator parameters: {err}")
         self._patch_rate = float(self.get_parameter("patch_rate").value)
         self.scheduler: PatchScheduler | None = None
-        self._held_msg: ContactPatch | None = None
+        self._held: HeldPatchBytes | None = None
+        self._next_image = -math.inf
         self._frames_in = 0
         self._contour: Contour | None = None
         self.estimator: ContactEstimator | None = None
@@ -338,7 +400,8 @@ class ContactEstimatorNode(Node):
                 err = validate_patch_rate(rate)
                 if err:
                     return SetParametersResult(successful=False, reason=err)
-        if all(p.name in ("patch_rate", "publish_image", "image_scale") for p in params):
+        if all(p.name in ("patch_rate", "publish_image", "image_scale", "image_rate")
+               for p in params):
             self._patch_rate = rate
             if self.scheduler is not None:
                 self.scheduler.rate = rate
@@ -373,21 +436,27 @@ class ContactEstimatorNode(Node):
             est, solved = PatchEstimate(available_mu=self._cfg.available_mu), True
         else:
             est, solved = self.scheduler.process(sample)
-        if solved or self._held_msg is None:
+        stamp = msg.header.stamp
+        if solved or self._held is None:
             out = to_message(est, self.side)
-            self._held_msg = out
-        else:  # the held patch's grids, this frame's resultant
-            out = self._held_msg
-            set_resultant(out, est)
-        out.header = msg.header
-        out.header.frame_id = f"{self.side}_shoe"
-        self._pub.publish(out)
-        if solved and self.get_parameter("publish_image").value:
+            out.header = msg.header
+            out.header.frame_id = f"{self.side}_shoe"
+            data = serialize_message(out)
+            self._held = HeldPatchBytes(data) if est.model != MODEL_NONE else None
+        else:  # the held patch's grids, this frame's stamp and resultant
+            data = self._held.frame(stamp.sec, stamp.nanosec, est)
+        self._pub.publish(data)
+        if solved and self.get_parameter("publish_image").value and (
+                sample.stamp >= self._next_image):
+            rate = float(self.get_parameter("image_rate").value)
+            self._next_image = sample.stamp + (1.0 / rate - PATCH_DUE_TOLERANCE if rate > 0
+                                               else 0.0)
             img = render_patch(est.rows, est.cols, est.normal_pressure, est.cell_state,
                                int(self.get_parameter("image_scale").value))
             im = Image(height=int(img.shape[0]), width=int(img.shape[1]), encoding="rgb8",
                        is_bigendian=0, step=int(img.shape[1]) * 3, data=img.tobytes())
-            im.header = out.header
+            im.header = msg.header
+            im.header.frame_id = f"{self.side}_shoe"
             self._img_pub.publish(im)
 
     def _publish_diagnostics(self) -> None:

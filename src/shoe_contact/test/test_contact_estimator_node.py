@@ -91,9 +91,9 @@ def test_node_publishes_patches_and_diagnostics(ros_context) -> None:
             m.cell_area = s.cell_area.astype(np.float32)
             pub.publish(m)
             pub_r.publish(m)
-        # default patch_rate 25 Hz, frames 10 ms apart: solves (and images) at 0, 40 ms and the
-        # swing frame (50 ms); 10-30 ms hold the first patch's grids
-        assert _wait(lambda: len(patches) >= 6 and len(bad_patches) >= 6 and len(images) >= 3)
+        # default patch_rate 25 Hz, frames 10 ms apart: solves at 0, 40 ms and the swing frame
+        # (50 ms); 10-30 ms hold the first patch's grids; image_rate 10 Hz: the first solve's
+        assert _wait(lambda: len(patches) >= 6 and len(bad_patches) >= 6 and len(images) >= 1)
         p = patches[0]
         assert p.model == ContactPatch.MODEL_QUASI_STATIC and p.in_contact
         assert p.header.frame_id == "left_shoe" and p.header.stamp.sec == 10

@@ -8,14 +8,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from rclpy.serialization import deserialize_message, serialize_message
 from shoe_contact.contact_estimator import (
     PATCH_DUE_TOLERANCE,
+    HeldPatchBytes,
     PatchScheduler,
+    to_message,
     validate_patch_rate,
 )
 from shoe_contact.core.estimator import MODEL_NONE, ContactEstimator, PatchEstimate, ShoeSample
 from shoe_contact.core.geometry import Contour
 from shoe_contact.core.synthetic import SyntheticShoe, stance_pressure
+
+from slip_msgs.msg import ContactPatch
 
 GEOM = yaml.safe_load(
     (Path(__file__).resolve().parents[3] / "config" / "shoe_geometry.yaml").read_text()
@@ -123,3 +128,28 @@ def test_validate_patch_rate(rate: float, ok: bool) -> None:
     assert (err is None) == ok
     if not ok:
         assert err is not None and "patch_rate" in err
+
+
+def test_held_patch_bytes_are_the_message_of_the_held_estimate() -> None:
+    sched = PatchScheduler(_estimator(), 25.0)
+    held: HeldPatchBytes | None = None
+    checked = 0
+    for k, (s, _) in enumerate(_trial(20)):
+        est, solved = sched.process(s)
+        ref = to_message(est, "left")
+        ref.header.stamp.sec, ref.header.stamp.nanosec = 100 + k, 1000 * k
+        ref.header.frame_id = "left_shoe"
+        if solved:
+            held = HeldPatchBytes(serialize_message(ref))
+            continue
+        assert held is not None
+        got = deserialize_message(held.frame(100 + k, 1000 * k, est), ContactPatch)
+        assert got.header == ref.header and got.normal_force == ref.normal_force
+        for f in ("cop", "total_force", "tangential_force", "rcof", "slip_ratio", "rows",
+                  "cols", "model", "in_contact", "whole_patch_slip", "available_mu"):
+            assert getattr(got, f) == getattr(ref, f), f
+        for f in ("normal_pressure", "friction_x", "friction_y", "deformation_x",
+                  "deformation_y", "cell_state"):
+            assert np.array_equal(np.asarray(getattr(got, f)), np.asarray(getattr(ref, f))), f
+        checked += 1
+    assert checked >= 10
