@@ -37,5 +37,6 @@
     # because only the F/T resultant feeds balance_controller (fresh on every frame) and the
     # grids feed display and slip_eval; two shoes at 200 Hz took ~1.6 cores here, ~0.2 at 25 Hz
     patch_rate: 25.0
-    publish_image: true              # one image per patch solve
+    publish_image: true
+    image_rate: 10.0               # [Hz] image at most this often, on a solve (0 = every solve)
     image_scale: 8
