@@ -23,13 +23,14 @@ phase of 2 (μ_S - μ_C) F_z / (k ṡ) but a 30 N drop); the tip mass only lengt
 (m x10: 18 N / 0.62 s) and a dissipative σ2 (>= 40 N s/m) removes it. No open value gives
 6.5 N / 0.145 s, so the literal reading is kept.
 
-Session 3 (``bench_shoe_contact_fingertip.py --readings``, second-order compiled scheme,
-docs "Table 3.2 read again"): E = 2e5 Pa (the Table 3.1 number taken in Pa) with k_b set so
-that k_b in series with σ0 is the measured 7.38e4 N/m gives amplitudes within 20 % of both
-seed cycles (6.4 N transient, 9.4 N steady) but periods 66 % too long (0.24 / 0.29 s); it
-contradicts Table 3.1's own contact radius (Hertz with E = 0.2 MPa: 25 mm, with 2 MPa:
-11 mm against r = 10 mm), so the default stays E = 2 MPa. Olsson's σ1(v) with v_d = v_s
-changes nothing (15.9 N / 0.50 s), v_d = 0.2 v_s (dissipative) removes the cycle.
+Session 3 (``bench_shoe_contact_fingertip.py --readings``, verlet scheme at converged steps,
+docs "Table 3.2 read again"): no reading gets both cycles within 20 %. Closest: E = 2e5 Pa
+(the Table 3.1 number taken in Pa) with k_b set so that k_b in series with σ0 is the
+measured 7.38e4 N/m: steady 9.5 N (+19 %) / 0.27 s (+54 %), first cycles growing from 2 N;
+that E contradicts Table 3.1's own contact radius (Hertz with E = 0.2 MPa: 25 mm, with
+2 MPa: 11 mm against r = 10 mm), so the default stays E = 2 MPa. Olsson's σ1(v) with
+v_d = v_s changes nothing (15.5 N / 0.50 s), with v_d = 0.2 v_s the cycle is longer
+(16.9 N / 1.0 s).
 """
 
 from __future__ import annotations
