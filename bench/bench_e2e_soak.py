@@ -398,6 +398,7 @@ def full_graph_soak(args: argparse.Namespace) -> None:
     from rosgraph_msgs.msg import Clock
     from slip_bringup.core.graph import load_graph
     from slip_bringup.node_utils import make_executor
+    from slip_bringup.slip_pipeline import set_priority
 
     from slip_msgs.msg import AssistCommand, RokadState
     from slip_msgs.srv import RokadRequest
@@ -412,7 +413,8 @@ def full_graph_soak(args: argparse.Namespace) -> None:
         if spec.executable == "shoe_ingest":
             dec[spec.namespace.strip("/")] = int(dict(spec.parameters).get("decimation", 1))
     inputs = graph_inputs(bag)
-    _, dur = counts(bag)
+    n_topics, dur = counts(bag)
+    per_bag_s = sum(n_topics[t] for t in inputs) / dur  # raw samples per second of bag
     tmp = Path(tempfile.mkdtemp(prefix="e2e_soak_full_"))
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), PYTHONUNBUFFERED="1")
     print(f"bench_e2e_soak --graph full: {args.minutes:g} min of {bag.name} ({dur:.2f} s, "
@@ -570,10 +572,17 @@ def full_graph_soak(args: argparse.Namespace) -> None:
             time.sleep(0.2)
         time.sleep(1.0)
         print(f"ROKAD: {arm()}", flush=True)
+        nice = args.nice
+
+        def niced() -> None:  # in the player's own new session: its autogroup too
+            if nice:
+                set_priority(os.getpid(), nice)
+
         play = subprocess.Popen(
             ["slip_bag", "play", str(bag), "--loop", "--clock", "--topics", *inputs,
              "--wait-for-subscribers", "1", "--settle", "0.5", "-q"], env=env,
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True,
+            preexec_fn=niced)
         t0 = time.time()
         t_start[0] = t0
         rss0, cpu0 = snapshot()
@@ -641,7 +650,13 @@ def full_graph_soak(args: argparse.Namespace) -> None:
         if len(parts) == 2 and parts[0].startswith("/") and parts[1].isdigit():
             played[parts[0]] = int(parts[1])
     summary = next((ln for ln in play_out.splitlines() if "published" in ln), play_out[-300:])
-    print(f"== full-graph soak {t_cpu:.0f} s at 1x: {summary.strip()}")
+    bag_s = sum(played.values()) / per_bag_s
+    print(f"== full-graph soak {t_cpu:.0f} s at 1x: {summary.strip()}; {bag_s:.0f} s of bag "
+          f"played in {t_cpu:.0f} s wall ({bag_s / t_cpu:.2f}x: below 1 means the player fell "
+          "behind, nothing is lost by that)")
+    for line in play_out.splitlines():
+        if "timing" in line or "warning" in line:
+            print(f"  play: {line.strip()}")
     print(f"  {'stage':44s} {'count':>10s}")
     lost_total = 0
     for s in SIDES:
