@@ -188,3 +188,32 @@ def test_a_load_drop_clips_the_bristles_to_their_new_reach() -> None:
     net.advance(0.02, np.array([0.02, 0.0]))
     assert np.all(np.isfinite(net.u))
     assert np.abs(net.total_friction[0]) < 1.5 * p.mu_s * net.f_z.sum()
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.floats(1e-5, 1e-3), st.floats(1e2, 1e4), st.floats(1e4, 1e6), st.floats(0.0, 10.0),
+       st.floats(1e-3, 5e-2), st.floats(-1.0, 1.0), st.sampled_from([None, 0.001, 0.01]),
+       st.integers(0, 2**31 - 1))
+def test_kernel_equals_reference_for_any_parameters(mass: float, k_e: float, sigma0: float,
+                                                    sigma2: float, speed: float,
+                                                    direction: float, v_d: float | None,
+                                                    seed: int) -> None:
+    g = BeamGrid.over_disc(0.004, 0.002)
+    act = np.flatnonzero(g.inside)
+    loc = -np.ones(g.rows * g.cols, dtype=np.int64)
+    loc[act] = np.arange(act.size)
+    i, j, e = g.neighbour_edges(g.inside)
+    k = spring_stiffness(act.size, loc[i], loc[j], e, k_e)
+    p = LugreParams.from_totals(act.size, mass, 0.1 * sigma0, sigma0, sigma2, 0.8, 0.5,
+                                0.002, 2.0, k_e)
+    fz = np.random.default_rng(seed).uniform(0.01, 2.0, act.size)
+    sd = speed * np.array([np.cos(direction), np.sin(direction)])
+    a = VerletLugreNetwork(k, p, fz, sigma1_decay_velocity=v_d)
+    b = VerletLugreNetwork(k, p, fz, sigma1_decay_velocity=v_d, compiled=False)
+    dur = 200 * a.h_max
+    a.advance(dur, sd)
+    b.advance(dur, sd)
+    scale = max(float(np.abs(b.u).max()), 1e-12)
+    assert np.allclose(a.u, b.u, rtol=1e-7, atol=1e-8 * scale)
+    assert np.allclose(a.impulse, b.impulse, rtol=1e-7,
+                       atol=1e-8 * max(float(np.abs(b.impulse).max()), 1e-15))
