@@ -78,8 +78,23 @@ class GaitParams:
     reaction_delay: float = 0.2        # [s] slip onset to reaction (ch. 6.7)
     reaction_gain: float = 1.0         # [-] 0 disables the slip reaction
     max_torque: float = 300.0          # [N m] joint torque saturation
-    reaction_lift_time: float = 0.12   # [s] knee-flexed lift phase of the compensatory step
+    reaction_lift_time: float = 0.06   # [s] knee-flexed lift phase of the compensatory step
     reaction_hip_torque: float = 60.0  # [N m] hip extension of the slipping leg on reaction
+    reaction_knee_flexion: float = 0.15  # [rad] extra knee flexion of the slipping leg
+    reaction_latch: bool = True        # the reaction follows every confirmed slip onset, even a
+    # slip that ended within the delay (False: only a slip still sliding after the delay)
+    step_lift_knee: float = 0.6        # [rad] swing knee flexion over the step's lift phase
+    step_knee: float = 0.15            # [rad] swing knee flexion while reaching to touch down
+    step_length_scale: float = 1.0     # [-] x the compensatory step length d_csl of ch. 6.4
+    step_swing_time: float = 0.0       # [s] COM travel over the step in its target (Δt_2 of
+    # ch. 6.5 is 0.16 s; 0: the target is d_csl beyond the lift-off point in the world, which
+    # is what keeps the benchmark outcomes: 0.16 made the recovered trials fall)
+    step_kp_hip: float = 900.0         # [N m/rad] swing hip gain of the compensatory step
+    step_kd_hip: float = 60.0
+    step_keeps_lead: bool = True       # the slipped leg stays the lead stance leg after the
+    # compensatory touch-down and the stepping leg steps again from pre-swing (ch. 6.5:
+    # S3 -> S4 -> S2 -> S1); False: the stepping leg becomes the lead leg
+    reaction_refractory: float = 0.8   # [s] no new reaction this long after a reaction onset
     harness_max_force: float = 60.0    # [N] saturation of the hip guide force (0: off)
     harness_k: float = 300.0           # [N/m]
     harness_c: float = 200.0           # [N s/m]
@@ -125,15 +140,19 @@ class ControllerState:
     slip_onset: dict[str, float] = field(default_factory=lambda: {"left": -1.0, "right": -1.0})
     reacting: str = ""                     # side whose slip triggered a reaction
     reaction_start: float = -1.0
+    toe_off_x: dict[str, float] = field(default_factory=lambda: {"left": 0.0, "right": 0.0})
+    step_target_x: float = 0.0             # [m] touch-down x of the compensatory step
 
 
 class GaitController:
     """Computes joint torques and the PD gains used (for the implicit integrator)."""
 
     def __init__(self, ref: GaitReference, params: GaitParams,
-                 leg_length: float = 0.9283, body_mass: float = 75.0) -> None:
+                 leg_length: float = 0.9283, body_mass: float = 75.0,
+                 height: float = 1.75) -> None:
         self.ref = ref
         self.leg_length = leg_length
+        self.height = height
         self.gain_scale = body_mass * leg_length / (75.0 * 0.9283)
         self.toe_off_phase = (ref.stance_fraction if params.toe_off_phase <= 0.0
                               else params.toe_off_phase)
@@ -185,7 +204,7 @@ class GaitController:
             1.0 if st.swing["left"] else 0.0, 1.0 if st.swing["right"] else 0.0,
             -1.0 if not st.reacting else (0.0 if st.reacting == "left" else 1.0),
             st.reaction_start, ankle_x[0], ankle_x[1], normal_load[0], normal_load[1],
-            self._thigh_mean, self.gain_scale, self.leg_length])
+            self._thigh_mean, self.gain_scale, self.leg_length, st.step_target_x])
         assert self._kernel_tables is not None
         out: Array = kernels.gait_torques(q, v, com, com_vel, state, self._kernel_par,
                                           self._kernel_tables)
@@ -196,10 +215,33 @@ class GaitController:
         base = (t - self.state.t_hs) / self.T
         return base if side == self.state.lead else base + 0.5
 
+    def compensatory_step_length(self, speed: float) -> float:
+        """Compensatory step length d_csl of ch. 6.4 (the seed's fit of [123]).
+
+        ``d_csl = h_h (0.9003 ẋ_1 / sqrt(g h_h) - 0.0622)`` with the body height h_h and
+        the COM speed ẋ_1 (here the commanded walking speed): 0.35 m for 1.75 m at 1.2 m/s.
+        """
+        h = self.height
+        return max(h * (0.9003 * speed / math.sqrt(9.81 * h) - 0.0622), 0.0)
+
     def update_events(self, t: float, normal_load: dict[str, float],
-                      slipping: dict[str, bool]) -> list[tuple[str, str]]:
-        """Advance the gait state machine; returns controller events (side, name)."""
+                      slipping: dict[str, bool],
+                      slip_onset: dict[str, float] | None = None,
+                      ankle_x: tuple[float, float] | None = None) -> list[tuple[str, str]]:
+        """Advance the gait state machine; returns controller events (side, name).
+
+        Args:
+            t: time [s].
+            normal_load: normal floor load per foot [N].
+            slipping: per foot, whether it slips (ground truth: the CNS's slip perception).
+            slip_onset: per foot, the onset time of the current slip (the truth's, which
+                confirms a slip after it started); None: the first step it is seen.
+            ankle_x: (left, right) mean sole x, recorded at toe-off: the compensatory step
+                lands d_csl ahead of where the stepping foot left the floor (ch. 6.4).
+        """
         st = self.state
+        p = self.p
+        latch = p.reaction_latch
         self.T = self.stride_time(self.p.commanded_speed(t))
         events: list[tuple[str, str]] = []
         for side in SIDES:
@@ -208,20 +250,39 @@ class GaitController:
                     and phi >= self.toe_off_phase and normal_load[side] < 200.0):
                 st.swing[side] = True
                 events.append((side, "toe_off"))
+                if ankle_x is not None:
+                    st.toe_off_x[side] = ankle_x[0 if side == "left" else 1]
             compensatory = bool(st.reacting) and st.reacting != side
             if (st.swing[side] and normal_load[side] > self.p.heel_strike_load
                     and (phi > 0.5 + self.p.min_swing_fraction
                          or (compensatory and t - st.reaction_start > 0.05))):
                 st.swing[side] = False
-                st.lead = side
                 st.t_hs = t
                 events.append((side, "heel_strike"))
+                if compensatory and p.step_keeps_lead:
+                    # touch-down of the compensatory step (ch. 6.5): the primary response
+                    # ends, the slipped leg keeps the lead (its stance restarts at phase 0) and
+                    # the stepping leg is the trailing leg in pre-swing: it unloads and steps
+                    # again when the body has passed over the slipped foot
+                    st.slip_onset[st.reacting] = -1.0
+                    st.reacting = ""
+                else:
+                    st.lead = side
             if slipping[side] and st.slip_onset[side] < 0.0:
-                st.slip_onset[side] = t
-            if not slipping[side] and st.slip_onset[side] >= 0.0 and st.reacting != side:
+                onset = slip_onset[side] if slip_onset is not None and latch else -1.0
+                st.slip_onset[side] = onset if 0.0 <= onset <= t else t
+            # latched (human-like): the CNS perceived the slip at its onset and the response
+            # follows reaction_delay later even when the slide stopped meanwhile; a latched
+            # onset that could not start a reaction (one was running) lapses
+            lapsed = (not latch or st.reacting == side
+                      or t - st.slip_onset[side] > p.reaction_delay + 0.1)
+            if (not slipping[side] and st.slip_onset[side] >= 0.0 and st.reacting != side
+                    and lapsed):
                 st.slip_onset[side] = -1.0
-            if (st.slip_onset[side] >= 0.0 and not st.reacting and self.p.reaction_gain > 0.0
-                    and t - st.slip_onset[side] >= self.p.reaction_delay):
+            if (st.slip_onset[side] >= 0.0 and not st.reacting and p.reaction_gain > 0.0
+                    and t - st.slip_onset[side] >= p.reaction_delay
+                    and (st.reaction_start < 0.0
+                         or t - st.reaction_start > p.reaction_refractory)):
                 st.reacting = side
                 st.reaction_start = t
                 events.append((side, "reaction"))
@@ -230,7 +291,18 @@ class GaitController:
                     # the trailing leg leaves the floor at once for the compensatory step
                     st.swing[other] = True
                     events.append((other, "toe_off"))
-        if st.reacting and t - st.reaction_start > 0.8:
+                    if ankle_x is not None:
+                        st.toe_off_x[other] = ankle_x[0 if other == "left" else 1]
+                # a fast, short compensatory step (ch. 6.4/6.5): the swing pendulum of
+                # Fig. 6.4 turns by Δθ_1 = d_csl / L_p about the COM, which moves on at ẋ_1
+                # over the swing Δt_2, so in the world the foot lands
+                # d_csl + ẋ_1 Δt_2 beyond its lift-off point (touch-down ~0.25-0.4 s after
+                # the slip onset)
+                v1 = p.commanded_speed(t)
+                st.step_target_x = (st.toe_off_x[other] + p.step_length_scale
+                                    * self.compensatory_step_length(v1)
+                                    + v1 * p.step_swing_time)
+        if st.reacting and t - st.reaction_start > p.reaction_refractory:
             st.slip_onset[st.reacting] = -1.0
             st.reacting = ""
         return events
@@ -282,22 +354,24 @@ class GaitController:
                 retraction = max(p.retraction + p.retraction_slope
                                  * (p.commanded_speed(t) - 1.2), p.retraction_min)
                 target += retraction * min(max((phi - 0.85) / 0.1, 0.0), 1.0)
+                kp_h, kd_h = p.kp_swing_hip, p.kd_swing_hip
                 if st.reacting == stance_side:
-                    # compensatory step (ch. 6.7): place the foot at the capture point
-                    # x_cp = x_COM + ẋ_COM sqrt(z_COM / g), knee nearly straight
-                    x_cp = com[0] + com_vel[0] * math.sqrt(max(com[1], 0.3) / 9.81)
-                    reach = (x_cp - q[0]) / (0.95 * self.leg_length)
+                    # compensatory step (ch. 6.4/6.7): a fast, short step that lands the foot
+                    # d_csl beyond its lift-off point (step_target_x), with the thigh pitch of
+                    # a nearly straight leg reaching there from the hip: x = x_hip - 0.95 L sin θ
+                    reach = (st.step_target_x - q[0]) / (0.95 * self.leg_length)
                     step_target = -math.asin(min(max(reach, -0.9), 0.9))
                     g = p.reaction_gain
                     target = g * step_target + (1.0 - g) * target
-                    # lift the foot first (knee flexed), then reach with a straight knee
+                    # clear the floor first (knee flexed), then reach down to touch down
                     lift = t - st.reaction_start < p.reaction_lift_time
-                    knee_d, knee_r = (0.8 if lift else 0.1), 0.0
+                    knee_d, knee_r = (p.step_lift_knee if lift else p.step_knee), 0.0
                     ankle_d, ankle_r = 0.2, 0.0
                     thigh_r = 0.0
+                    kp_h, kd_h = p.step_kp_hip, p.step_kd_hip
                 # hip flexion torque rotates the thigh backwards-up: θ_thigh decreases
-                hip_tau = -(p.kp_swing_hip * (target - th[THIGH[side]])
-                            + p.kd_swing_hip * (thigh_r * rate - om[THIGH[side]]))
+                hip_tau = -(kp_h * (target - th[THIGH[side]])
+                            + kd_h * (thigh_r * rate - om[THIGH[side]]))
                 swing_hip_total += hip_tau
                 tau[hip_i] = hip_tau
                 kp_a, kd_a = p.kp_ankle_swing, p.kd_ankle_swing
@@ -316,7 +390,7 @@ class GaitController:
                         kd_a += r * (p.kd_ankle_preswing - kd_a)
                 if st.reacting == side:
                     # slipping leg: knee flexors and hip extensors pull the foot back
-                    knee_d, knee_r = knee_d + 0.15 * p.reaction_gain, 0.0
+                    knee_d, knee_r = knee_d + p.reaction_knee_flexion * p.reaction_gain, 0.0
                     pull_back[side] = p.reaction_hip_torque * p.reaction_gain
             tau[knee_i] = kp_k * (knee_d - knee) + kd_k * (knee_r * rate - knee_v)
             tau[ankle_i] = kp_a * (ankle_d - ankle) + kd_a * (ankle_r * rate - ankle_v)

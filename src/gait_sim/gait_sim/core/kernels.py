@@ -464,18 +464,20 @@ CONTROL_FIELDS = (
     "reaction_lift_time", "reaction_hip_torque", "swing_lead", "clearance_knee",
     "clearance_width", "retraction", "retraction_slope", "retraction_min", "clearance_ankle",
     "kp_knee_preswing", "kd_knee_preswing", "kp_ankle_preswing", "kd_ankle_preswing",
-    "preswing_ramp")
+    "preswing_ramp", "step_lift_knee", "step_knee", "step_kp_hip", "step_kd_hip",
+    "reaction_knee_flexion")
 (P_HAT_LEAN, P_KP_TORSO, P_KD_TORSO, P_KP_SWING_HIP, P_KD_SWING_HIP, P_KP_KNEE, P_KD_KNEE,
  P_KP_KNEE_ST, P_KD_KNEE_ST, P_KP_ANKLE, P_KD_ANKLE, P_KP_ANKLE_SW, P_KD_ANKLE_SW, P_C_D, P_C_V,
  P_D_REF, P_REACTION_GAIN, P_MAX_TORQUE, P_LIFT_TIME, P_REACTION_HIP, P_SWING_LEAD,
  P_CLEAR_KNEE, P_CLEAR_WIDTH, P_RETRACTION, P_RETRACTION_SLOPE, P_RETRACTION_MIN,
  P_CLEAR_ANKLE, P_KP_KNEE_PRE, P_KD_KNEE_PRE, P_KP_ANKLE_PRE, P_KD_ANKLE_PRE,
- P_PRESWING_RAMP) = range(len(CONTROL_FIELDS))
+ P_PRESWING_RAMP, P_STEP_LIFT_KNEE, P_STEP_KNEE, P_STEP_KP_HIP,
+ P_STEP_KD_HIP, P_REACTION_KNEE) = range(len(CONTROL_FIELDS))
 # controller state vector ``st`` of :func:`gait_torques`
 (S_T, S_T_HS, S_PERIOD, S_V_CMD, S_AMP, S_LEAD, S_SWING_L, S_SWING_R, S_REACTING,
  S_REACTION_START, S_ANKLE_L, S_ANKLE_R, S_LOAD_L, S_LOAD_R, S_THIGH_MEAN, S_GAIN_SCALE,
- S_LEG_LENGTH) = range(17)
-STATE_SIZE = 17
+ S_LEG_LENGTH, S_STEP_X) = range(18)
+STATE_SIZE = 18
 # reference channels of ``tables``
 TAB_KNEE, TAB_ANKLE, TAB_THIGH = range(3)
 # link indices (multibody): HAT, thigh, shank, foot per side
@@ -511,7 +513,7 @@ def gait_torques(q: Array, v: Array, com: Array, com_vel: Array, st: Array, par:
         st: controller state (STATE_SIZE,), ``S_*`` indices: time, lead heel-strike time,
             stride time, commanded speed, thigh amplitude scale, lead side (0 left, 1 right),
             swing flags, reacting side (-1 none), reaction start, ankle x and normal load per
-            side, reference thigh mean, gain scale, leg length.
+            side, reference thigh mean, gain scale, leg length, compensatory step target x.
         par: gains in CONTROL_FIELDS order.
         tables: reference tables (3 channels knee/ankle/thigh, value/rate, TABLE_SIZE + 1).
     """
@@ -564,20 +566,22 @@ def gait_torques(q: Array, v: Array, com: Array, com_vel: Array, st: Array, par:
             retraction = max(par[P_RETRACTION] + par[P_RETRACTION_SLOPE] * (v_cmd - 1.2),
                              par[P_RETRACTION_MIN])
             target += retraction * min(max((phi - 0.85) / 0.1, 0.0), 1.0)
+            kp_h = par[P_KP_SWING_HIP]
+            kd_h = par[P_KD_SWING_HIP]
             if reacting == stance_side:
-                x_cp = com[0] + com_vel[0] * math.sqrt(max(com[1], 0.3) / 9.81)
-                reach = (x_cp - q[0]) / (0.95 * st[S_LEG_LENGTH])
+                reach = (st[S_STEP_X] - q[0]) / (0.95 * st[S_LEG_LENGTH])
                 step_target = -math.asin(min(max(reach, -0.9), 0.9))
                 g = par[P_REACTION_GAIN]
                 target = g * step_target + (1.0 - g) * target
                 lift = t - st[S_REACTION_START] < par[P_LIFT_TIME]
-                knee_d = 0.8 if lift else 0.1
+                knee_d = par[P_STEP_LIFT_KNEE] if lift else par[P_STEP_KNEE]
                 knee_r = 0.0
                 ankle_d = 0.2
                 ankle_r = 0.0
                 thigh_r = 0.0
-            hip_tau = -(par[P_KP_SWING_HIP] * (target - th_thigh)
-                        + par[P_KD_SWING_HIP] * (thigh_r * rate - om_thigh))
+                kp_h = par[P_STEP_KP_HIP]
+                kd_h = par[P_STEP_KD_HIP]
+            hip_tau = -(kp_h * (target - th_thigh) + kd_h * (thigh_r * rate - om_thigh))
             swing_hip_total += hip_tau
             out[0, hip_i] = hip_tau
             kp_a = par[P_KP_ANKLE_SW]
@@ -598,7 +602,7 @@ def gait_torques(q: Array, v: Array, com: Array, com_vel: Array, st: Array, par:
                     kp_a += r * (par[P_KP_ANKLE_PRE] - kp_a)
                     kd_a += r * (par[P_KD_ANKLE_PRE] - kd_a)
             if reacting == side:
-                knee_d = knee_d + 0.15 * par[P_REACTION_GAIN]
+                knee_d = knee_d + par[P_REACTION_KNEE] * par[P_REACTION_GAIN]
                 knee_r = 0.0
                 pull_back[side] = par[P_REACTION_HIP] * par[P_REACTION_GAIN]
         out[0, knee_i] = kp_k * (knee_d - knee) + kd_k * (knee_r * rate - knee_v)

@@ -328,6 +328,7 @@ class Trial:
                         side, t, cfg.dt, sums[0], sums[1], sums[2], sums[5], sums[4],
                         sums[3], sums[6], sums[7], heel_z, extra[4 + 2 * i], extra[5 + 2 * i])
                     w.slipping[side] = ft.slipping
+                    w.slip_onset[side] = ft.slip_onset
                 zmp_num = extra[8]
             else:
                 zmp_num, fz_total = self._truth_python(res, feet, t, events)
@@ -382,6 +383,7 @@ class Trial:
                 sums[6], sums[7], heel_z, float(res.contact.mu_static[idx]),
                 float(res.contact.mu_dynamic[idx]))
             w.slipping[side] = ft.slipping
+            w.slip_onset[side] = ft.slip_onset
         zmp_num = (float(np.dot(res.applied[:, 1], res.sole.pos[:, 0])) if fz_total > 1.0
                    else 0.0)
         return zmp_num, fz_total

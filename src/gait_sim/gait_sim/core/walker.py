@@ -38,7 +38,8 @@ class Walker:
         self.biped = PlanarBiped(subject)
         self.sole = sole
         self.ref = ref or GaitReference.load()
-        self.controller = GaitController(self.ref, gait, subject.leg_length, subject.mass)
+        self.controller = GaitController(self.ref, gait, subject.leg_length, subject.mass,
+                                         subject.height)
         n = sole.local.shape[0]
         self.integrator = Integrator(self.biped, sole, floor,
                                      PointContact(2 * n, contact or ContactParams()), dt,
@@ -47,6 +48,7 @@ class Walker:
         self.t = 0.0
         self.normal_load = {"left": 0.0, "right": 0.0}
         self.slipping = {"left": False, "right": False}
+        self.slip_onset = {"left": -1.0, "right": -1.0}   # truth onset of the current slip
         self.harness_force = 0.0
         self.harness_released = False   # set at the first slip: the guide never aids a recovery
         self.x0 = 0.0
@@ -117,7 +119,8 @@ class Walker:
         com, com_vel = prep.com, prep.com_vel
         if prep.ankle_x is not None:
             # compiled path: the kernels' controller and step
-            events = self.controller.update_events(self.t, self.normal_load, self.slipping)
+            events = self.controller.update_events(self.t, self.normal_load, self.slipping,
+                                                   self.slip_onset, prep.ankle_x)
             out = self.controller.torques_compiled(
                 self.t, q, v, com, com_vel, prep.ankle_x,
                 (self.normal_load["left"], self.normal_load["right"]))
@@ -126,7 +129,9 @@ class Walker:
             ankles = prep.sole.pos
             ankle_x = {"left": float(np.mean(ankles[: self.n, 0])),
                        "right": float(np.mean(ankles[self.n :, 0]))}
-            events = self.controller.update_events(self.t, self.normal_load, self.slipping)
+            events = self.controller.update_events(
+                self.t, self.normal_load, self.slipping, self.slip_onset,
+                (ankle_x["left"], ankle_x["right"]))
             tau, kp, kd = self.controller.torques(self.t, q, v, com, com_vel, ankle_x,
                                                   self.normal_load)
         q_ext = self.harness(q, v)
