@@ -141,6 +141,8 @@ def main() -> None:
     ap.add_argument("--graph", choices=("chain", "full"), default="chain",
                     help="chain: LegImu -> control -> rokad (default); full: pipeline_full.yaml "
                     "fed by slip_bag play --loop of a 1 kHz bag")
+    ap.add_argument("--graph-file", default=None,
+                    help="with --graph full: another graph file (default config/pipeline_full.yaml)")
     args = ap.parse_args()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     if args.graph == "full":
@@ -407,7 +409,7 @@ def full_graph_soak(args: argparse.Namespace) -> None:
     from bench_e2e_replay import counts, graph_inputs
 
     bag = Path(args.bag) if args.bag else FULL_BAG
-    graph = ROOT / "config" / "pipeline_full.yaml"
+    graph = Path(args.graph_file) if args.graph_file else ROOT / "config" / "pipeline_full.yaml"
     dec = {s: 1 for s in SIDES}
     for spec in load_graph(graph).nodes:
         if spec.executable == "shoe_ingest":

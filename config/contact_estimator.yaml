@@ -32,11 +32,12 @@
     lugre_h_max: 0.002             # [s]
     lugre_scheme: split            # split (real time) or exponential (accurate, ~10x the cost)
     lugre_max_steps: 10            # per frame (real-time budget; steps never shorter than dt/10)
-    # the beam network + normal-load fit every 1/patch_rate of stamp time (0 = every frame);
-    # the other frames: this frame's COP, forces and RCOF with the last patch's grids. 25 Hz
+    # the normal-load fit + beam network every 1/patch_rate of stamp time (0 = every frame);
+    # the other frames: this frame's COP, forces and RCOF with the last patch's grids. 10 Hz
     # because only the F/T resultant feeds balance_controller (fresh on every frame) and the
-    # grids feed display and slip_eval; two shoes at 200 Hz took ~1.6 cores here, ~0.2 at 25 Hz
-    patch_rate: 25.0
+    # grids feed display and slip_eval's slip_ratio; two shoes at 200 Hz took ~1.6 cores here,
+    # ~0.12 at 10 Hz (a solve takes ~4-6 ms)
+    patch_rate: 10.0
     publish_image: true
     image_rate: 10.0               # [Hz] image at most this often, on a solve (0 = every solve)
     image_scale: 8

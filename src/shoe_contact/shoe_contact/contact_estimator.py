@@ -12,7 +12,7 @@ Publishes:
                           at most ``image_rate`` (default 10 Hz)
     /diagnostics          diagnostic_msgs/DiagnosticArray at 1 Hz
 
-Patch rate (``patch_rate``, default 25 Hz; 0 = the full model on every frame): the
+Patch rate (``patch_rate``, default 10 Hz; 0 = the full model on every frame): the
 normal-load distribution and the friction model of the patch (the quasi-static beam network
 takes ~1-4 ms a frame here, the normal-load fit ~1-2 ms more) run once per 1/patch_rate of
 stamp time, and at every change between swing and stance. Every other SmartShoe still gets
@@ -127,10 +127,11 @@ _STR_PARAMS: dict[str, tuple[str, str]] = {
 
 
 #: [Hz] default patch solve rate: balance_controller needs only in_contact, COP and F_n (fresh
-#: on every frame); the grids feed the image, Foxglove and slip_eval, for which 25 Hz (one
-#: solve every 40 ms, 8th frame at 200 Hz) is plenty; two shoes then cost ~0.2 core instead
-#: of ~1.6 at 200 Hz on this host (bench/bench_e2e_replay.py)
-PATCH_RATE_DEFAULT = 25.0
+#: on every frame); the grids feed the image, Foxglove and slip_eval's slip_ratio, for which
+#: 10 Hz (every 20th frame at 200 Hz) is enough. Measured at 1x on this host (a solve with the
+#: normal-load fit ~4-6 ms): two shoes cost ~1.6 cores at 200 Hz, ~0.25 at 25 Hz, ~0.12 at
+#: 10 Hz (bench/bench_e2e_soak.py --graph full) -- the whole graph has ~2 cores
+PATCH_RATE_DEFAULT = 10.0
 PATCH_RATE_MAX = 1000.0
 #: [s] a frame this close before the next due solve gets the solve (stamp jitter)
 PATCH_DUE_TOLERANCE = 0.0005

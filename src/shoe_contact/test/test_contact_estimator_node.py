@@ -91,15 +91,15 @@ def test_node_publishes_patches_and_diagnostics(ros_context) -> None:
             m.cell_area = s.cell_area.astype(np.float32)
             pub.publish(m)
             pub_r.publish(m)
-        # default patch_rate 25 Hz, frames 10 ms apart: solves at 0, 40 ms and the swing frame
-        # (50 ms); 10-30 ms hold the first patch's grids; image_rate 10 Hz: the first solve's
+        # default patch_rate 10 Hz, frames 10 ms apart: solves at 0 ms and the swing frame
+        # (50 ms); 10-40 ms hold the first patch's grids; image_rate 10 Hz: the first solve's
         assert _wait(lambda: len(patches) >= 6 and len(bad_patches) >= 6 and len(images) >= 1)
         p = patches[0]
         assert p.model == ContactPatch.MODEL_QUASI_STATIC and p.in_contact
         assert p.header.frame_id == "left_shoe" and p.header.stamp.sec == 10
         assert len(p.normal_pressure) == p.rows * p.cols == len(p.cell_state)
         assert abs(p.normal_force - 700.0) < 1e-6 and abs(p.rcof - 50.0 / 700.0) < 1e-6
-        assert all(np.array_equal(q.normal_pressure, p.normal_pressure) for q in patches[1:4])
+        assert all(np.array_equal(q.normal_pressure, p.normal_pressure) for q in patches[1:5])
         assert [q.header.stamp.nanosec for q in patches[:4]] == [0, 10**7, 2 * 10**7, 3 * 10**7]
         assert all(abs(q.normal_force - 700.0) < 1e-6 for q in patches[1:5])
         last = patches[5]
