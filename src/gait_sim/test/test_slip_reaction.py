@@ -113,3 +113,23 @@ def test_compensatory_step_length_is_the_seed_fit():
     ctl = GaitController(GaitReference.load(), GaitParams(), height=1.75)
     assert ctl.compensatory_step_length(1.2) == pytest.approx(0.34745, abs=2e-4)
     assert ctl.compensatory_step_length(0.05) == 0.0
+
+
+@pytest.mark.parametrize(("slide", "still_sliding", "expect"), [
+    (0.03, False, False),   # a small slip, recovered by postural control alone: no step
+    (0.12, False, True),    # a stopped slide beyond reaction_min_slide: the step follows
+    (0.12, True, True),
+    (0.30, True, False),    # too severe at the reaction onset: overwhelmed (a fall)
+])
+def test_reaction_depends_on_the_slide(slide, still_sliding, expect):
+    ctl = GaitController(GaitReference.load(), GaitParams())
+    load = {"left": 700.0, "right": 0.0}
+    reacted = False
+    for k in range(400):
+        t = 1.0 + 0.001 * k
+        sliding = 1.0 <= t < (1.5 if still_sliding else 1.1)
+        ev = ctl.update_events(t, load, {"left": sliding, "right": False},
+                               {"left": 1.0, "right": -1.0}, (0.0, -0.4),
+                               {"left": slide, "right": 0.0})
+        reacted |= ("left", "reaction") in ev
+    assert reacted is expect

@@ -81,8 +81,14 @@ class GaitParams:
     reaction_lift_time: float = 0.06   # [s] knee-flexed lift phase of the compensatory step
     reaction_hip_torque: float = 60.0  # [N m] hip extension of the slipping leg on reaction
     reaction_knee_flexion: float = 0.15  # [rad] extra knee flexion of the slipping leg
-    reaction_latch: bool = True        # the reaction follows every confirmed slip onset, even a
-    # slip that ended within the delay (False: only a slip still sliding after the delay)
+    reaction_latch: bool = True        # the reaction follows a confirmed slip onset even when
+    # the slide ended within the delay, if it slid reaction_min_slide (False: only a slip
+    # still sliding after the delay gets a reaction)
+    reaction_min_slide: float = 0.05   # [m] a stopped slide this long still gets its reaction
+    # (slip classes: microslip < 3 cm unnoticed, slip <= 8-10 cm recovered by instinctive
+    # postural control, slide > 10 cm likely loss of balance; Perkins 1978, Leamon & Li 1990)
+    reaction_max_slide: float = 0.2    # [m] a slide this long at the reaction onset overwhelms
+    # the response (the step comes too late, ch. 6.5 / Fig. 6.8c): no step, the slip is a fall
     step_lift_knee: float = 0.6        # [rad] swing knee flexion over the step's lift phase
     step_knee: float = 0.15            # [rad] swing knee flexion while reaching to touch down
     step_length_scale: float = 1.0     # [-] x the compensatory step length d_csl of ch. 6.4
@@ -227,7 +233,8 @@ class GaitController:
     def update_events(self, t: float, normal_load: dict[str, float],
                       slipping: dict[str, bool],
                       slip_onset: dict[str, float] | None = None,
-                      ankle_x: tuple[float, float] | None = None) -> list[tuple[str, str]]:
+                      ankle_x: tuple[float, float] | None = None,
+                      slip_distance: dict[str, float] | None = None) -> list[tuple[str, str]]:
         """Advance the gait state machine; returns controller events (side, name).
 
         Args:
@@ -238,6 +245,10 @@ class GaitController:
                 confirms a slip after it started); None: the first step it is seen.
             ankle_x: (left, right) mean sole x, recorded at toe-off: the compensatory step
                 lands d_csl ahead of where the stepping foot left the floor (ch. 6.4).
+            slip_distance: per foot, how far the current (or last) slip of this stance slid
+                [m]; a stopped slide shorter than reaction_min_slide gets no reaction, one
+                longer than reaction_max_slide at the reaction onset overwhelms it. None: no
+                distance checks.
         """
         st = self.state
         p = self.p
@@ -274,7 +285,9 @@ class GaitController:
             # latched (human-like): the CNS perceived the slip at its onset and the response
             # follows reaction_delay later even when the slide stopped meanwhile; a latched
             # onset that could not start a reaction (one was running) lapses
-            lapsed = (not latch or st.reacting == side
+            short = (slip_distance is not None
+                     and abs(slip_distance[side]) < p.reaction_min_slide)
+            lapsed = (not latch or short or st.reacting == side
                       or t - st.slip_onset[side] > p.reaction_delay + 0.1)
             if (not slipping[side] and st.slip_onset[side] >= 0.0 and st.reacting != side
                     and lapsed):
@@ -283,6 +296,12 @@ class GaitController:
                     and t - st.slip_onset[side] >= p.reaction_delay
                     and (st.reaction_start < 0.0
                          or t - st.reaction_start > p.reaction_refractory)):
+                if (slip_distance is not None
+                        and abs(slip_distance[side]) > p.reaction_max_slide):
+                    # too severe: the response cannot catch the slide (no step this time)
+                    st.reaction_start = t
+                    st.slip_onset[side] = -1.0
+                    continue
                 st.reacting = side
                 st.reaction_start = t
                 events.append((side, "reaction"))

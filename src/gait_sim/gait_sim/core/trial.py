@@ -329,6 +329,7 @@ class Trial:
                         sums[3], sums[6], sums[7], heel_z, extra[4 + 2 * i], extra[5 + 2 * i])
                     w.slipping[side] = ft.slipping
                     w.slip_onset[side] = ft.slip_onset
+                    w.slip_distance[side] = ft.x_s - ft.onset_x if ft.slip_onset >= 0.0 else 0.0
                 zmp_num = extra[8]
             else:
                 zmp_num, fz_total = self._truth_python(res, feet, t, events)
@@ -384,6 +385,7 @@ class Trial:
                 float(res.contact.mu_dynamic[idx]))
             w.slipping[side] = ft.slipping
             w.slip_onset[side] = ft.slip_onset
+            w.slip_distance[side] = ft.x_s - ft.onset_x if ft.slip_onset >= 0.0 else 0.0
         zmp_num = (float(np.dot(res.applied[:, 1], res.sole.pos[:, 0])) if fz_total > 1.0
                    else 0.0)
         return zmp_num, fz_total

@@ -49,6 +49,7 @@ class Walker:
         self.normal_load = {"left": 0.0, "right": 0.0}
         self.slipping = {"left": False, "right": False}
         self.slip_onset = {"left": -1.0, "right": -1.0}   # truth onset of the current slip
+        self.slip_distance = {"left": 0.0, "right": 0.0}  # how far it slid [m]
         self.harness_force = 0.0
         self.harness_released = False   # set at the first slip: the guide never aids a recovery
         self.x0 = 0.0
@@ -120,7 +121,8 @@ class Walker:
         if prep.ankle_x is not None:
             # compiled path: the kernels' controller and step
             events = self.controller.update_events(self.t, self.normal_load, self.slipping,
-                                                   self.slip_onset, prep.ankle_x)
+                                                   self.slip_onset, prep.ankle_x,
+                                                   self.slip_distance)
             out = self.controller.torques_compiled(
                 self.t, q, v, com, com_vel, prep.ankle_x,
                 (self.normal_load["left"], self.normal_load["right"]))
@@ -131,7 +133,7 @@ class Walker:
                        "right": float(np.mean(ankles[self.n :, 0]))}
             events = self.controller.update_events(
                 self.t, self.normal_load, self.slipping, self.slip_onset,
-                (ankle_x["left"], ankle_x["right"]))
+                (ankle_x["left"], ankle_x["right"]), self.slip_distance)
             tau, kp, kd = self.controller.torques(self.t, q, v, com, com_vel, ankle_x,
                                                   self.normal_load)
         q_ext = self.harness(q, v)
