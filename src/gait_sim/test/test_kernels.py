@@ -164,9 +164,11 @@ def test_python_reference_is_selectable(monkeypatch):
 
 def test_controller_kernel_equals_the_python_law():
     """gait_torques gives GaitController.torques bit for bit, through a slip and reaction."""
+    # a 0.4 m patch: a recovered slide with a compensatory step (a 0.6 m patch's slide
+    # overwhelms the reaction: no step)
     cfg = TrialConfig(duration=4.0, rate=100.0, seed=3,
                       slip=SlipConfig(side="left", step=1, mu_static=0.08, mu_dynamic=0.05,
-                                      length=0.6))
+                                      length=0.4))
     tr = Trial(cfg, compiled=True)
     ctl = tr.walker.controller
     compiled = ctl.torques_compiled
@@ -187,5 +189,6 @@ def test_controller_kernel_equals_the_python_law():
     for _ in tr.blocks():
         pass
     assert tr.summary.slips, "the trial must slip"
-    # every branch of the law ran: slip reaction (compensatory step), double stance
-    assert seen["reacting"] > 100 and seen["double"] > 100 and seen["calls"] > 2000
+    # every branch of the law ran: slip reaction (the compensatory step lasts ~80 ms, from
+    # the reaction onset to its touch-down), double stance
+    assert seen["reacting"] > 40 and seen["double"] > 100 and seen["calls"] > 2000
