@@ -142,7 +142,8 @@ def main() -> None:
                     help="chain: LegImu -> control -> rokad (default); full: pipeline_full.yaml "
                     "fed by slip_bag play --loop of a 1 kHz bag")
     ap.add_argument("--graph-file", default=None,
-                    help="with --graph full: another graph file (default config/pipeline_full.yaml)")
+                    help="with --graph full: another graph file "
+                    "(default config/pipeline_full.yaml)")
     args = ap.parse_args()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     if args.graph == "full":
