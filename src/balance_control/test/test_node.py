@@ -94,6 +94,15 @@ def test_node_slip_replay(ros_context) -> None:
             if len(commands) == seen and len(targets) == seen and diags:
                 break
             seen = len(commands)
+
+        def last_kv() -> dict:
+            return {v.key: v.value for v in diags[-1].status[0].values} if diags else {}
+
+        end = time.time() + 3.0  # a diagnostics period after the last input
+        while time.time() < end and (last_kv().get("slip_states_in_right") != "120" or int(
+                last_kv().get("assist_commands_out", "0")) < len(commands)):
+            time.sleep(0.1)
+        counts = last_kv()
     finally:
         ex.shutdown()
         node.destroy_node()
@@ -126,6 +135,11 @@ def test_node_slip_replay(ros_context) -> None:
     kv = {v.key: v.value for v in status.values}
     assert int(kv["zmp_fallback_steps"]) > 0
     assert int(kv["steps"]) > 0
+    # raw SlipState / ContactPatch readers: every input counted, per side
+    assert counts["slip_states_in_right"] == "120" and counts["slip_states_in_left"] == "120"
+    assert counts["contact_patches_in_right"] == "40"
+    assert counts["contact_patches_in_left"] == "0" and counts["malformed_inputs"] == "0"
+    assert int(counts["assist_commands_out"]) == len(commands)
 
 
 def test_executable_loads_the_params_files_with_sim_time(ros_env) -> None:
