@@ -35,8 +35,8 @@
     # the normal-load fit + beam network every 1/patch_rate of stamp time (0 = every frame);
     # the other frames: this frame's COP, forces and RCOF with the last patch's grids. 10 Hz
     # because only the F/T resultant feeds balance_controller (fresh on every frame) and the
-    # grids feed display and slip_eval's slip_ratio; two shoes at 200 Hz took ~1.6 cores here,
-    # ~0.12 at 10 Hz (a solve takes ~4-6 ms)
+    # grids feed display and slip_eval's slip_ratio; two shoe nodes took ~1.6 cores here at
+    # 200 Hz, 0.25 at 25 Hz, 0.21 at 10 Hz (a solve takes ~4-6 ms)
     patch_rate: 10.0
     publish_image: true
     image_rate: 10.0               # [Hz] image at most this often, on a solve (0 = every solve)

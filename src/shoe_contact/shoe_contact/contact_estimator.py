@@ -129,8 +129,8 @@ _STR_PARAMS: dict[str, tuple[str, str]] = {
 #: [Hz] default patch solve rate: balance_controller needs only in_contact, COP and F_n (fresh
 #: on every frame); the grids feed the image, Foxglove and slip_eval's slip_ratio, for which
 #: 10 Hz (every 20th frame at 200 Hz) is enough. Measured at 1x on this host (a solve with the
-#: normal-load fit ~4-6 ms): two shoes cost ~1.6 cores at 200 Hz, ~0.25 at 25 Hz, ~0.12 at
-#: 10 Hz (bench/bench_e2e_soak.py --graph full) -- the whole graph has ~2 cores
+#: normal-load fit ~4-6 ms): two shoes cost ~1.6 cores at 200 Hz, ~0.25 at 25 Hz, ~0.21 at
+#: 10 Hz, whole nodes (bench/bench_e2e_soak.py --graph full) -- the whole graph has ~2 cores
 PATCH_RATE_DEFAULT = 10.0
 PATCH_RATE_MAX = 1000.0
 #: [s] a frame this close before the next due solve gets the solve (stamp jitter)
