@@ -3,7 +3,8 @@
 Run one instance per shoe, in namespace /left or /right.
 
 Subscribes (relative names):
-    shoe/state            slip_msgs/SmartShoe, reliable, depth 100 (from shoe_ingest)
+    shoe/state            slip_msgs/SmartShoe, reliable, depth 100 (from shoe_ingest), read
+                          as CDR bytes (slip_bringup.core.shoe_cdr; malformed: dropped, counted)
 Publishes:
     contact_patch         slip_msgs/ContactPatch, reliable, depth 100, one per SmartShoe
     contact_patch/image   sensor_msgs/Image rgb8, reliable, depth 10: normal pressure (left
@@ -58,6 +59,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
+from slip_bringup.core.shoe_cdr import ShoeCdrError, read_smart_shoe
 from slip_bringup.node_utils import STATE_QOS, diagnostic_status, run_node
 
 from shoe_contact.core.errors import ContactInputError, ContactModelError, GeometryError
@@ -358,6 +360,8 @@ class ContactEstimatorNode(Node):
         self._held: HeldPatchBytes | None = None
         self._next_image = -math.inf
         self._frames_in = 0
+        self._malformed = 0
+        self._frame_id = f"{side}_shoe"
         self._contour: Contour | None = None
         self.estimator: ContactEstimator | None = None
         self._geometry_error = ""
@@ -377,7 +381,8 @@ class ContactEstimatorNode(Node):
         self._pub = self.create_publisher(ContactPatch, "contact_patch", STATE_QOS)
         self._img_pub = self.create_publisher(Image, "contact_patch/image", IMAGE_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self._sub = self.create_subscription(SmartShoe, "shoe/state", self._on_state, STATE_QOS)
+        self._sub = self.create_subscription(SmartShoe, "shoe/state", self._on_state, STATE_QOS,
+                                             raw=True)
         self._timer = self.create_timer(1.0, self._publish_diagnostics)
         beams = 0 if self.estimator is None else int(self.estimator.grid.inside.sum())
         self.get_logger().info(
@@ -420,32 +425,33 @@ class ContactEstimatorNode(Node):
         self._cfg = cfg
         return SetParametersResult(successful=True)
 
-    def _on_state(self, msg: SmartShoe) -> None:
-        h, f = msg.heel_wrench, msg.forefoot_wrench
+    def _on_state(self, data: bytes) -> None:
+        try:
+            sec, nanosec, heel, fore, (p, x, y, a), max_skew = read_smart_shoe(data)
+        except ShoeCdrError as err:
+            self._malformed += 1
+            self.get_logger().warning(f"dropped a malformed SmartShoe: {err}",
+                                      throttle_duration_sec=5.0)
+            return
         sample = ShoeSample(
-            stamp=msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
-            heel=(h.force.x, h.force.y, h.force.z, h.torque.x, h.torque.y, h.torque.z),
-            forefoot=(f.force.x, f.force.y, f.force.z, f.torque.x, f.torque.y, f.torque.z),
-            pressure=np.asarray(msg.pressure, dtype=float),
-            cell_x=np.asarray(msg.cell_x, dtype=float),
-            cell_y=np.asarray(msg.cell_y, dtype=float),
-            cell_area=np.asarray(msg.cell_area, dtype=float),
-            max_skew=float(msg.max_skew),
+            stamp=sec + nanosec * 1e-9, heel=heel, forefoot=fore,
+            pressure=np.asarray(p, dtype=float), cell_x=np.asarray(x, dtype=float),
+            cell_y=np.asarray(y, dtype=float), cell_area=np.asarray(a, dtype=float),
+            max_skew=float(max_skew),
         )
         self._frames_in += 1
         if self.scheduler is None:
             est, solved = PatchEstimate(available_mu=self._cfg.available_mu), True
         else:
             est, solved = self.scheduler.process(sample)
-        stamp = msg.header.stamp
         if solved or self._held is None:
             out = to_message(est, self.side)
-            out.header = msg.header
-            out.header.frame_id = f"{self.side}_shoe"
+            out.header.stamp.sec, out.header.stamp.nanosec = sec, nanosec
+            out.header.frame_id = self._frame_id
             data = serialize_message(out)
             self._held = HeldPatchBytes(data) if est.model != MODEL_NONE else None
         else:  # the held patch's grids, this frame's stamp and resultant
-            data = self._held.frame(stamp.sec, stamp.nanosec, est)
+            data = self._held.frame(sec, nanosec, est)
         self._pub.publish(data)
         if solved and self.get_parameter("publish_image").value and (
                 sample.stamp >= self._next_image):
@@ -456,8 +462,8 @@ class ContactEstimatorNode(Node):
                                int(self.get_parameter("image_scale").value))
             im = Image(height=int(img.shape[0]), width=int(img.shape[1]), encoding="rgb8",
                        is_bigendian=0, step=int(img.shape[1]) * 3, data=img.tobytes())
-            im.header = msg.header
-            im.header.frame_id = f"{self.side}_shoe"
+            im.header.stamp.sec, im.header.stamp.nanosec = sec, nanosec
+            im.header.frame_id = self._frame_id
             self._img_pub.publish(im)
 
     def _publish_diagnostics(self) -> None:
@@ -470,6 +476,7 @@ class ContactEstimatorNode(Node):
             "saturated_cells": hl.saturated_cells, "dead_cells": hl.dead_cells,
             "bad_cells": hl.bad_cells, "last_solve_ms": hl.last_solve_ms,
             "patch_rate_hz": self._patch_rate, "frames_in": self._frames_in,
+            "malformed": self._malformed,
             "held_frames": self.scheduler.held_frames if self.scheduler is not None else 0,
         }
         arr = DiagnosticArray()

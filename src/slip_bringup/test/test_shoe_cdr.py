@@ -12,6 +12,7 @@ from slip_bringup.core.shoe_cdr import (
     ShoeCdrError,
     SmartShoeWriter,
     read_pressure_array,
+    read_smart_shoe,
     read_wrench_stamped,
 )
 
@@ -83,6 +84,12 @@ def test_smart_shoe_writer_matches_rclpy(stamp, frame_id, cs, w, skew, seq, side
     # same length and fields (rclpy leaves its padding bytes uninitialised: no byte compare)
     assert len(data) == len(serialize_message(ref))
     assert deserialize_message(data, SmartShoe) == ref
+    # and the reader gives back what rclpy serialized
+    sec, nsec, heel, fore, (p, x, y, a), skew_back = read_smart_shoe(serialize_message(ref))
+    assert (sec, nsec) == stamp and heel == tuple(w[:6]) and fore == tuple(w[6:])
+    assert skew_back == skew
+    for got, want in ((p, ref.pressure), (x, ref.cell_x), (y, ref.cell_y), (a, ref.cell_area)):
+        assert np.array_equal(got, np.asarray(want, np.float32))
 
 
 def test_malformed_buffers_raise() -> None:
@@ -91,6 +98,8 @@ def test_malformed_buffers_raise() -> None:
         read_pressure_array(good[:-8])
     with pytest.raises(ShoeCdrError):
         read_pressure_array(b"\x01\x00" + good[2:])  # big-endian: not what we read
+    with pytest.raises(ShoeCdrError):
+        read_smart_shoe(serialize_message(SmartShoe())[:-6])
     w = serialize_message(WrenchStamped())
     with pytest.raises(ShoeCdrError):
         read_wrench_stamped(w[:-1])

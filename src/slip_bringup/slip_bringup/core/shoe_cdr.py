@@ -125,3 +125,42 @@ class SmartShoeWriter:
         buf += b"\x00" * ((-len(buf)) % 8)
         buf += _TAIL.pack(max_skew, sequence & 0xFFFFFFFF)
         return _ENCAPSULATION_LE + bytes(buf)
+
+
+def read_smart_shoe(data: bytes) -> tuple[int, int, tuple[float, ...], tuple[float, ...],
+                                          tuple[FloatArray32, FloatArray32, FloatArray32,
+                                                FloatArray32], float]:
+    """The fields contact_estimator uses, from a serialized slip_msgs/SmartShoe.
+
+    Returns (stamp sec, nanosec, heel wrench, forefoot wrench, (pressure, cell_x, cell_y,
+    cell_area), max_skew). Wrenches are (fx, fy, fz, tx, ty, tz); the arrays are read-only
+    float32 views of ``data``.
+
+    Raises:
+        ShoeCdrError: not a complete little-endian SmartShoe.
+    """
+    body = _body(data)
+    try:
+        sec, nsec = _STAMP.unpack_from(body, 0)
+        o = 8
+        for _ in range(2):  # header.frame_id, side
+            o = _align(o, 4)
+            (n,) = _U32.unpack_from(body, o)
+            o += 4 + n
+        o = _align(o, 8)
+        heel = _WRENCH.unpack_from(body, o)
+        fore = _WRENCH.unpack_from(body, o + 48)
+        o += 96
+        arrays = []
+        for _ in range(4):
+            (n,) = _U32.unpack_from(body, o)
+            o += 4
+            if o + 4 * n > len(body):
+                raise ShoeCdrError(f"slip_msgs/SmartShoe of {len(data)} bytes is truncated")
+            arrays.append(np.frombuffer(body, dtype="<f4", count=n, offset=o))
+            o += 4 * n
+        (max_skew,) = struct.unpack_from("<d", body, _align(o, 8))
+    except struct.error as err:
+        raise ShoeCdrError(f"slip_msgs/SmartShoe of {len(data)} bytes: {err}") from err
+    p, x, y, a = arrays
+    return sec, nsec, heel, fore, (p, x, y, a), max_skew
