@@ -88,3 +88,20 @@ def test_detection_outside_any_stance_before_the_first_slip_is_false():
     assert (outside, outside_after) == (1, 1)
     text = "\n".join(report_lines(Totals(stances=sts, outside=outside), "t"))
     assert "+ 1 outside any stance = 500.0 per 1000 normal steps" in text
+
+
+def test_a_small_first_perturbation_ends_the_scored_walking():
+    """A 1.7 cm patch slide (not a slip, not normal) starts the reaction: the stances after
+    it are not normal walking and a later fall slide is not the trial's first slip."""
+    small = {"onset": 2.1, "end": 2.19, "distance": 0.017, "mu_dynamic": 0.05}
+    fall = {"onset": 4.3, "end": 4.39, "distance": -0.022, "mu_dynamic": 0.75}
+    leg = _leg(HS, [small, fall])
+    r = _result(detections=[(3.2, 3.24), (4.3, 4.35)])
+    sts, outside, _ = evaluate_leg_full("b", leg, r, 0.02, 0.005)
+    by_hs = {s.hs: s for s in sts}
+    assert by_hs[1.0].is_normal  # before the perturbation: scored
+    assert not by_hs[2.1].is_normal and not by_hs[2.1].is_slip  # the perturbation: ambiguous
+    for h in (3.2, 4.3, 5.4):  # the reaction and the fall: not scored
+        assert by_hs[h].after_patch and not by_hs[h].is_normal and not by_hs[h].is_slip
+    assert by_hs[4.3].secondary_slip
+    assert outside == 0

@@ -57,3 +57,19 @@ def test_tilt_filter_finds_a_static_angle_despite_gyro_bias_and_swinging(heel, a
         err.append(est - ang)
     assert abs(err[0]) < 1e-9
     assert max(abs(e) for e in err[-2000:]) < math.radians(2.0)
+
+
+def test_tilt_filter_angle_stays_wrapped_with_a_drifting_gyro():
+    """A gyro bias of 0.05 rad/s over 150 s turns the gyro integral by more than a turn; the
+    estimate stays the true (constant) tilt in (-pi, pi] (the low-pass lags the bias by
+    bias * tau = 0.01 rad), not that plus 2 pi k."""
+    import math
+
+    from slip_detection.core.filters import TiltFilter
+
+    tilt = math.radians(-17.0)
+    f_x, f_y = 9.80665 * math.cos(tilt), -9.80665 * math.sin(tilt)  # static shank at tilt
+    flt = TiltFilter(tau=0.2)
+    angles = [flt.update(1e-2, 0.05, f_x, f_y) for _ in range(15000)]
+    assert all(-math.pi < a <= math.pi for a in angles)
+    assert abs(angles[-1] - tilt) < math.radians(1.0)

@@ -16,7 +16,11 @@ Definitions (stated here once; the bench and slip_bringup's ``slip_eval`` use th
 * **After the first slip**: once the trial's first slip (a slip-stance slide of either leg)
   has started, the walker reacts (compensatory steps) or falls; later stances are not
   walking. They are not scored as slips or as normal stances; their slides are reported as
-  *secondary slips* with their own detection count.
+  *secondary slips* with their own detection count. The same holds after a smaller first
+  perturbation: a slide of either leg that lasts ``min_duration`` and covers
+  ``normal_distance`` but not ``slip_distance`` (say 1.7 cm on the patch) starts the reaction
+  too (seed 4247: the walker fell 1.3 s later, and its reaction steps had been scored as
+  "normal" stances and its fall slides as the first slip). Such a trial has no scored slip.
 * A detection (heel strike stamp, detection stamp) belongs to the true stance whose heel
   strike is nearest to the detector's heel strike, with the detection stamp within
   [hs - 30 ms, hs + 450 ms]; a detection in no stance window is *outside* (counted as false
@@ -114,6 +118,8 @@ def evaluate_leg_full(
     onsets = sorted(t for k, t in tr.events if k == SLIP_ONSET)
     both = list(tr.all_slips) if tr.all_slips else list(tr.slips)
     t_first = first_slip_onset(both, slip_distance, min_duration)
+    # the reaction starts with the first perturbation, a slip or a smaller sustained slide
+    t_first = min(t_first, first_slip_onset(both, normal_distance, min_duration))
     if not tr.slips and not tr.all_slips and tr.t.size:
         # no slip list: first slip from the x_s ground truth (|x_s| >= slip_distance)
         big = np.nonzero(np.abs(tr.x_s) >= slip_distance)[0]

@@ -129,7 +129,11 @@ class TiltFilter:
         k = min(1.0, max(dt / self.tau, 1.0 / self._n))  # running mean until tau is reached
         self._fx += k * (wx - self._fx)
         self._fy += k * (wy - self._fy)
-        self.angle = self._gyro - math.atan2(self._fx, self._fy)
+        # wrapped to (-pi, pi]: the gyro integral drifts with the gyro bias, and once the
+        # low-passed world force has turned past +-pi with it the difference is off by 2 pi
+        # (a shank at -377 deg was published on a long gait_sim trial)
+        angle = self._gyro - math.atan2(self._fx, self._fy)
+        self.angle = math.atan2(math.sin(angle), math.cos(angle))
         return self.angle
 
 
