@@ -7,6 +7,7 @@
   <maintainer email="dev@slipguard.org">SlipGuard developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>slip_bringup</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>slip_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
