@@ -374,3 +374,19 @@ def test_commands_pass_the_rokad_driver_validation_unclamped(mass, t, knee, slip
     result = control.validate_assist(raw)
     assert result.target is not None, result.error
     assert result.warnings == ()
+
+
+def test_a_contact_patch_stamped_just_after_the_step_still_counts() -> None:
+    """Double stance with the other shoe's ContactPatch 0.1 ms newer than the SlipState that
+    triggers the step (different clocks, IMU stamp jitter): S2, not S1; a patch far ahead
+    (clock jumped back) does not count."""
+    tr = PhaseTracker()
+    _slip(tr, "right", 0.2899, hs=0.25)
+    _contact(tr, "right", 0.2850, True)
+    _slip(tr, "left", 0.2899, in_stance=False)
+    _contact(tr, "left", 0.2900, True)
+    tr.sides["left"].last_toe_off_event = 0.1  # the gait events alone would say: swing
+    tr.sides["left"].last_heel_strike_event = 0.0
+    assert tr.update(0.2899).phase == Phase.S2
+    _contact(tr, "left", 0.5, True)  # 0.21 s in the future
+    assert tr.update(0.2899).phase == Phase.S1

@@ -63,12 +63,20 @@ class PhaseConfig:
         recovery_timeout: [s] a recovery ends at the latest this long after the slip onset.
         contact_stale_after: [s] a ContactPatch older than this no longer tells the contact
             (its estimator may lag the IMU path on a loaded machine).
+        future_tolerance: [s] an observation stamped up to this much after the step's time
+            still counts. The shoe and IMU streams are stamped by different clocks and
+            arrive in any order: a ContactPatch of 0.2900 s stored before the step of the
+            SlipState of 0.2899 s (IMU stamp jitter) was "from the future", the double
+            stance fell back to the gait events and the phase flickered S2 -> S1 -> S2 at
+            every shoe frame (make demo, session 3). A clock that jumps back by more (a
+            replay restarted) still makes everything stale.
     """
 
     stale_after: float = 0.1
     slip_stop_velocity: float = 0.05
     recovery_timeout: float = 2.0
     contact_stale_after: float = 0.3
+    future_tolerance: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -116,7 +124,8 @@ class PhaseTracker:
 
     def _fresh(self, stamp: float, now: float, window: float | None = None) -> bool:
         limit = self.config.stale_after if window is None else window
-        return math.isfinite(stamp) and now - stamp <= limit and stamp <= now + 1e-6
+        return (math.isfinite(stamp) and now - stamp <= limit
+                and stamp <= now + self.config.future_tolerance)
 
     def in_contact(self, side: str, now: float, notes: list[str]) -> bool:
         """Whether a foot is on the floor.
