@@ -50,15 +50,40 @@ def _leg_imu(row, stamp_ns: int, side: str) -> LegImu:
     return m
 
 
-def test_node_detects_the_slip_and_reports(ros_env, ros_context):
-    walk = synthetic_walk(n_strides=3, slips={2: SlipSpec()}, gyro_noise=0.01,
-                          accel_noise=0.05, seed=5, rate_hz=250.0)
+def _start_detector(ros_env, rate_hz: float) -> subprocess.Popen:
+    """slip_detector in /left on sim time with the seed-default params."""
     cmd = ["slip_detector", "--ros-args", "-r", "__ns:=/left",
            "--params-file", str(ROOT / "config/subject.yaml"),
            "--params-file", str(ROOT / "config/slip_detector.yaml"),
-           "-p", "use_sim_time:=true", "-p", "sample_rate_hz:=250.0"]
-    proc = subprocess.Popen(cmd, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+           "-p", "use_sim_time:=true", "-p", f"sample_rate_hz:={rate_hz}"]
+    return subprocess.Popen(cmd, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)
+
+
+def _spin(node: Node, ros_context) -> SingleThreadedExecutor:
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    threading.Thread(target=executor.spin, daemon=True).start()
+    return executor
+
+
+def _stop(proc: subprocess.Popen, executor: SingleThreadedExecutor, node: Node) -> str:
+    """SIGINT the detector (kill after 15 s), stop our executor; the detector's output."""
+    proc.send_signal(signal.SIGINT)
+    try:
+        out, _ = proc.communicate(timeout=15)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+    executor.shutdown()
+    node.destroy_node()
+    return str(out)
+
+
+def test_node_detects_the_slip_and_reports(ros_env, ros_context):
+    walk = synthetic_walk(n_strides=3, slips={2: SlipSpec()}, gyro_noise=0.01,
+                          accel_noise=0.05, seed=5, rate_hz=250.0)
+    proc = _start_detector(ros_env, 250.0)
     node = Node("slip_detector_test", context=ros_context)
     states: list[SlipState] = []
     events: list[GaitEvent] = []
@@ -69,10 +94,7 @@ def test_node_detects_the_slip_and_reports(ros_env, ros_context):
     pub = node.create_publisher(LegImu, "/left/imu/leg", QOS)
     clock = node.create_publisher(Clock, "/clock", 10)
     client = node.create_client(SetParameters, "/left/slip_detector/set_parameters")
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
-    spin = threading.Thread(target=executor.spin, daemon=True)
-    spin.start()
+    executor = _spin(node, ros_context)
     try:
         end = time.monotonic() + 30.0
         # both directions matched (SlipState back to us too) before streaming
@@ -106,14 +128,7 @@ def test_node_detects_the_slip_and_reports(ros_env, ros_context):
             clock.publish(Clock(clock=_stamp(last_ns)))
             time.sleep(0.05)
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            out, _ = proc.communicate(timeout=15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out, _ = proc.communicate()
-        executor.shutdown()
-        node.destroy_node()
+        out = _stop(proc, executor, node)
     assert proc.returncode in (0, -signal.SIGINT), out
     assert len(states) == n, out
     assert states[0].header.stamp == _stamp(T0_NS + round(float(walk.data[0, 0]) * 1e9))
@@ -148,12 +163,7 @@ def test_node_survives_bad_input_and_recovers_at_the_next_stance(ros_env, ros_co
     loop = np.arange(0, int(np.searchsorted(t, t[0] + 0.6)))
     order = np.concatenate([np.arange(loop_at), loop, np.arange(loop_at, len(t))])
     silent_after = float(hs[3] - 0.3)
-    cmd = ["slip_detector", "--ros-args", "-r", "__ns:=/left",
-           "--params-file", str(ROOT / "config/subject.yaml"),
-           "--params-file", str(ROOT / "config/slip_detector.yaml"),
-           "-p", "use_sim_time:=true", "-p", f"sample_rate_hz:={rate}"]
-    proc = subprocess.Popen(cmd, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)
+    proc = _start_detector(ros_env, rate)
     node = Node("slip_detector_bad_input_test", context=ros_context)
     states: list[SlipState] = []
     diags: list[DiagnosticArray] = []
@@ -161,10 +171,7 @@ def test_node_survives_bad_input_and_recovers_at_the_next_stance(ros_env, ros_co
     node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 100)
     pub = node.create_publisher(LegImu, "/left/imu/leg", QOS)
     clock = node.create_publisher(Clock, "/clock", 10)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
-    spin = threading.Thread(target=executor.spin, daemon=True)
-    spin.start()
+    executor = _spin(node, ros_context)
     try:
         end = time.monotonic() + 30.0
         while pub.get_subscription_count() == 0 or state_sub.get_publisher_count() == 0:
@@ -199,14 +206,7 @@ def test_node_survives_bad_input_and_recovers_at_the_next_stance(ros_env, ros_co
                              for kv in st.values) and len(diags) > 8:
                 break
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            out, _ = proc.communicate(timeout=15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out, _ = proc.communicate()
-        executor.shutdown()
-        node.destroy_node()
+        out = _stop(proc, executor, node)
     assert proc.returncode in (0, -signal.SIGINT), out
     detections = {(s.heel_strike_stamp.sec, s.heel_strike_stamp.nanosec, s.detection_stamp.sec,
                    s.detection_stamp.nanosec) for s in states if s.slip_detected}
