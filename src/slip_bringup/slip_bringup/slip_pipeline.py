@@ -6,8 +6,17 @@ Usage::
     slip_pipeline launch ingest --single-process   # all nodes in one process, one executor
     slip_pipeline launch ingest --duration 10      # stop after 10 s
     slip_pipeline launch full --nice -10           # every node at nice -10 (shared host)
+    slip_pipeline launch full --exclude left_imu_ingest,right_imu_ingest   # all but these
+    slip_pipeline replay full BAG -o OUT.mcap      # the graph composed in one process with
+                                                   # the bag player and a recorder (no DDS)
+    slip_pipeline replay full BAG --only left_imu_ingest,right_imu_ingest,left_shoe_ingest,\
+        right_shoe_ingest --rate 1 --loop --duration 600   # a composed sensor front end
     slip_pipeline show ingest                      # print the command of every node
     slip_pipeline run slip_detection imu_ingest --ros-args -r __ns:=/left
+
+``replay`` composes the graph's nodes (or ``--only`` some of them) in one process with an
+in-process bag player and recorder, connected by slip_bringup.intra_process (no DDS hop, no
+message lost, sim-time timers fired at the bag's time): see slip_bringup.replay.
 
 ``launch`` forwards SIGINT/SIGTERM to the nodes, stops them cleanly (SIGINT, then SIGTERM,
 then SIGKILL after a grace period) and fails loudly, naming the node, when a required node
@@ -231,6 +240,31 @@ def node_class(spec: NodeSpec) -> type[Any]:
     return classes[0]
 
 
+def create_nodes(graph: Graph, overrides: dict[str, Path]) -> list[Any]:
+    """Create every node of the graph in this process (rclpy initialised); in graph order.
+
+    A node that fails to start destroys the ones created before it and raises PipelineError.
+    """
+    nodes: list[Any] = []
+    try:
+        for spec in graph.nodes:
+            cls = node_class(spec)
+            try:
+                nodes.append(cls(cli_args=spec.ros_args(overrides.get(spec.label))))
+            except TypeError as err:
+                raise PipelineError(
+                    f"node {spec.label!r}: {cls.__name__}.__init__ must accept **kwargs and pass "
+                    "them to Node.__init__ to run in one process"
+                ) from err
+            except Exception as err:
+                raise PipelineError(f"node {spec.label!r} failed to start: {err}") from err
+    except PipelineError:
+        for n in nodes:
+            n.destroy_node()
+        raise
+    return nodes
+
+
 def launch_single_process(graph: Graph, overrides: dict[str, Path],
                           duration: float | None) -> int:
     """Run every node in this process on one executor (``make_executor``: events by default).
@@ -254,18 +288,8 @@ def launch_single_process(graph: Graph, overrides: dict[str, Path],
         executor = make_executor()
     nodes: list[Any] = []
     try:
-        for spec in graph.nodes:
-            cls = node_class(spec)
-            try:
-                node = cls(cli_args=spec.ros_args(overrides.get(spec.label)))
-            except TypeError as err:
-                raise PipelineError(
-                    f"node {spec.label!r}: {cls.__name__}.__init__ must accept **kwargs and pass "
-                    "them to Node.__init__ to run in --single-process mode"
-                ) from err
-            except Exception as err:
-                raise PipelineError(f"node {spec.label!r} failed to start: {err}") from err
-            nodes.append(node)
+        nodes.extend(create_nodes(graph, overrides))
+        for node in nodes:
             executor.add_node(node)
         _log(f"graph {graph.name!r}: {len(nodes)} nodes in one process")
         if duration:
@@ -281,6 +305,54 @@ def launch_single_process(graph: Graph, overrides: dict[str, Path],
         executor.shutdown()
         rclpy.try_shutdown()
     return 0
+
+
+def select_nodes(graph: Graph, only: str = "", exclude: str = "") -> Graph:
+    """The graph with only the labelled nodes, or without them (comma-separated labels)."""
+    labels = {s.label for s in graph.nodes}
+    for text in (only, exclude):
+        unknown = sorted({x.strip() for x in text.split(",") if x.strip()} - labels)
+        if unknown:
+            raise PipelineError(f"no node labelled {', '.join(unknown)} in graph {graph.name!r} "
+                                f"(labels: {', '.join(sorted(labels))})")
+    keep = {x.strip() for x in only.split(",") if x.strip()} or labels
+    drop = {x.strip() for x in exclude.split(",") if x.strip()}
+    nodes = tuple(s for s in graph.nodes if s.label in keep and s.label not in drop)
+    if not nodes:
+        raise PipelineError(f"no node of graph {graph.name!r} left to start")
+    return dataclasses.replace(graph, nodes=nodes)
+
+
+def cmd_replay(graph: Graph, overrides: dict[str, Path], ns: argparse.Namespace) -> int:
+    """``slip_pipeline replay``: run the replay and print what came in and out."""
+    from slip_bringup.core.playback import parse_wait_for
+    from slip_bringup.replay import ReplayError, replay
+
+    if ns.only:
+        graph = select_nodes(graph, only=ns.only)
+    try:
+        wait_for = parse_wait_for(ns.wait_for) if ns.wait_for else None
+        result = replay(graph, overrides, ns.bag, ns.out, rate=ns.rate, loop=ns.loop,
+                        duration=ns.duration, clock_period=ns.clock_period,
+                        wait_for=wait_for, arm=ns.arm, log=_log)
+    except (ReplayError, ValueError) as err:
+        raise PipelineError(str(err)) from err
+    _log(f"replayed {result.bag_duration_s:.2f} s of bag"
+         + (f" ({result.passes} passes)" if ns.loop else "")
+         + f" in {result.wall_s:.2f} s ({result.speed:.2f}x real time), "
+         f"{result.cpu_s:.2f} s CPU ({result.cpu_per_bag_s:.3f} per bag second)"
+         + ("; interrupted" if result.interrupted else ""))
+    for topic in sorted(set(result.played) | set(result.published)):
+        played = result.played.get(topic)
+        rec = result.recorded.get(topic)
+        print(f"  {topic}  " + (f"played {played}" if played is not None else
+                                f"published {result.published.get(topic, 0)}")
+              + (f", recorded {rec}" if rec is not None else ""))
+    if result.damage:
+        _log(f"the bag is damaged: {result.damage}; replayed everything readable", error=True)
+    if ns.out is not None:
+        _log(f"recorded {sum(result.recorded.values())} messages to {ns.out}")
+    return 130 if result.interrupted else 0
 
 
 def _log(msg: str, error: bool = False) -> None:
@@ -314,6 +386,30 @@ def main(argv: list[str] | None = None) -> None:
                           "autogroup), e.g. -10 on a shared non-real-time host; needs "
                           "CAP_SYS_NICE for negative values (default 0: unchanged)")
     p_launch.add_argument("--process", default=None, help=argparse.SUPPRESS)  # one group only
+    p_launch.add_argument("--exclude", default="", metavar="LABELS",
+                          help="comma-separated labels of nodes not to start (e.g. the ones "
+                          "a composed `replay --only` runs)")
+    p_replay = sub.add_parser("replay", help="replay a bag through the graph composed in "
+                              "this process (intra-process transport, in-process recorder)")
+    p_replay.add_argument("graph", help="graph name (config/pipeline_<name>.yaml) or file")
+    p_replay.add_argument("bag", type=Path, help="the MCAP to play")
+    p_replay.add_argument("-o", "--out", type=Path, default=None,
+                          help="record every message the nodes publish to this MCAP")
+    p_replay.add_argument("--rate", type=float, default=None,
+                          help="bag seconds per wall second (default: as fast as possible)")
+    p_replay.add_argument("--loop", action="store_true",
+                          help="play the bag again and again (each pass shifted in time)")
+    p_replay.add_argument("--duration", type=float, default=None,
+                          help="stop after this much bag time [s]")
+    p_replay.add_argument("--only", default="", metavar="LABELS",
+                          help="compose only these nodes (comma-separated labels)")
+    p_replay.add_argument("--wait-for", action="append", default=[], metavar="TOPIC=N",
+                          help="wait for N DDS subscribers of TOPIC in other "
+                          "processes before playing")
+    p_replay.add_argument("--arm", action="store_true",
+                          help="arm the ROKAD (/rokad/arm) before playing, as make demo does")
+    p_replay.add_argument("--clock-period", type=float, default=1e-3,
+                          help="/clock granularity [s of bag time] (default 0.001)")
     p_show = sub.add_parser("show", help="print the command line of every node")
     p_show.add_argument("graph")
     sub.add_parser("run", help="run <package> <executable> [args...] (as ros2 run)")
@@ -328,6 +424,10 @@ def main(argv: list[str] | None = None) -> None:
                     if spec.label in overrides:
                         print(f"  {overrides[spec.label].name}: {spec.overrides_yaml()!r}")
                 return
+            if ns.cmd == "replay":
+                sys.exit(cmd_replay(graph, overrides, ns))
+            if ns.exclude:
+                graph = select_nodes(graph, exclude=ns.exclude)
             if ns.process is not None:
                 graph = dataclasses.replace(graph, nodes=tuple(
                     s for s in graph.nodes if (s.process or s.label) == ns.process))

@@ -1,0 +1,99 @@
+"""slip_pipeline replay: a bag through a composed graph, counted in and out, looped, recorded."""
+
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+from slip_bringup.bag_io import BagReader, BagWriter
+
+pytestmark = pytest.mark.ros
+
+ROOT = Path(__file__).resolve().parents[3]
+BAG = ROOT / "bags" / "demo_slip.mcap"
+
+
+def short_bag(tmp_path: Path, seconds: float) -> Path:
+    """The first seconds of the demo trial's left-leg IMUs (a small, real 1 kHz input)."""
+    out = tmp_path / "short.mcap"
+    r = BagReader(BAG)
+    topics = [t.topic for t in r.topics() if t.topic.startswith("/left/imu/")]
+    with BagWriter(out) as w:
+        for m in r.messages(topics, end_ns=r.start_ns + int(seconds * 1e9)):
+            w.write_serialized(m.topic, m.type_name, m.data, m.log_time_ns)
+    return out
+
+
+def graph(tmp_path: Path) -> Path:
+    p = tmp_path / "pipeline_r.yaml"
+    p.write_text(f"""
+graph: r
+nodes:
+  - label: left_imu_ingest
+    package: slip_detection
+    executable: imu_ingest
+    namespace: /left
+    params: [{ROOT / 'config' / 'subject.yaml'}, {ROOT / 'config' / 'imu_ingest.yaml'}]
+    parameters: {{use_sim_time: true}}
+  - label: left_slip_detector
+    package: slip_detection
+    executable: slip_detector
+    namespace: /left
+    params: [{ROOT / 'config' / 'subject.yaml'}, {ROOT / 'config' / 'slip_detector.yaml'},
+             {ROOT / 'config' / 'slip_detector_gait_sim.yaml'}]
+    parameters: {{use_sim_time: true}}
+""")
+    return p
+
+
+def run(args, env):
+    proc = subprocess.run(["slip_pipeline", "replay", *map(str, args)], env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return proc
+
+
+def test_every_sample_comes_out_once_and_timers_follow_the_bag(tmp_path, ros_env):
+    bag = short_bag(tmp_path, 2.3)
+    out = tmp_path / "out.mcap"
+    proc = run([graph(tmp_path), bag, "-o", out], ros_env)
+    counts = {t.topic: int(t.count) for t in BagReader(out).topics()}
+    frames = counts["/left/imu/leg"]
+    raw = {t.topic: int(t.count) for t in BagReader(bag).topics()}
+    # the aligner emits a frame per complete sample set: all but the last few of 2300
+    assert raw["/left/imu/heel"] - 10 <= frames <= raw["/left/imu/heel"]
+    assert counts["/left/slip_state"] == frames  # one SlipState per LegImu: none lost
+    # the 1 Hz diagnostics on the bag's clock: at 1 s and 2 s of bag time (the replay ends
+    # 0.5 s after the last sample, at 2.8 s), one per node
+    diag = [m for m in BagReader(out).messages(["/diagnostics"])]
+    assert len(diag) == 4
+    assert sorted({m.log_time_ns // 10**9 for m in diag}) == [1, 2]
+    assert re.search(r"replayed 2\.\d+ s of bag", proc.stderr)
+    assert f"/left/imu/heel  played {raw['/left/imu/heel']}" in proc.stdout
+
+
+def test_loop_moves_every_pass_forward_in_time(tmp_path, ros_env):
+    bag = short_bag(tmp_path, 1.0)
+    out = tmp_path / "loop.mcap"
+    run([graph(tmp_path), bag, "-o", out, "--loop", "--duration", "3.2"], ros_env)
+    stamps = [m.msg.header.stamp.sec * 10**9 + m.msg.header.stamp.nanosec
+              for m in BagReader(out).messages(["/left/imu/leg"])]
+    assert len(stamps) > 3000  # four passes (the fourth cut at 3.2 s), none lost
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))  # time never goes back
+    assert stamps[-1] > 3.0e9
+
+
+def test_bad_requests_name_the_fix(tmp_path, ros_env):
+    g = graph(tmp_path)
+    bad = subprocess.run(["slip_pipeline", "replay", str(g), str(BAG), "--only", "nope"],
+                         env=ros_env, capture_output=True, text=True, timeout=60)
+    assert bad.returncode != 0 and "no node labelled nope" in bad.stderr
+    loop = subprocess.run(["slip_pipeline", "replay", str(g), str(BAG), "--loop"],
+                          env=ros_env, capture_output=True, text=True, timeout=60)
+    assert loop.returncode != 0 and "--loop needs a --duration" in loop.stderr
+    empty = tmp_path / "empty.mcap"
+    with BagWriter(empty) as w:
+        w.write_serialized("/other", "std_msgs/msg/Empty", b"\x00\x01\x00\x00", 0)
+    none = subprocess.run(["slip_pipeline", "replay", str(g), str(empty)], env=ros_env,
+                          capture_output=True, text=True, timeout=60)
+    assert none.returncode != 0 and "none of the topics" in none.stderr
