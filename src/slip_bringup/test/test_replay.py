@@ -1,5 +1,6 @@
 """slip_pipeline replay: a bag through a composed graph, counted in and out, looped, recorded."""
 
+import itertools
 import re
 import subprocess
 from pathlib import Path
@@ -79,7 +80,7 @@ def test_loop_moves_every_pass_forward_in_time(tmp_path, ros_env):
     stamps = [m.msg.header.stamp.sec * 10**9 + m.msg.header.stamp.nanosec
               for m in BagReader(out).messages(["/left/imu/leg"])]
     assert len(stamps) > 3000  # four passes (the fourth cut at 3.2 s), none lost
-    assert all(b > a for a, b in zip(stamps, stamps[1:]))  # time never goes back
+    assert all(b > a for a, b in itertools.pairwise(stamps))  # time never goes back
     assert stamps[-1] > 3.0e9
 
 
