@@ -32,6 +32,16 @@ def _params(path: str | Path) -> dict[str, Any]:
     raise ConfigError(f"{path}: no '/**/gait_sim: ros__parameters:' block")
 
 
+def _gait_value(key: str, value: Any) -> float:
+    """A GaitParams override from YAML: bool fields stay bool, numbers become float."""
+    if isinstance(value, bool):
+        return value
+    try:
+        return float(value)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"gait.{key}: {value!r} is not a number") from err
+
+
 def load_config(config: str | Path | None = None, subject: str | Path | None = None,
                 shoe: str | Path | None = None) -> TrialConfig:
     """A TrialConfig from optional gait_sim, subject and shoe params files."""
@@ -54,6 +64,10 @@ def load_config(config: str | Path | None = None, subject: str | Path | None = N
         if bad:
             raise ConfigError(f"unknown imu noise keys {sorted(bad)}; known: {sorted(known)}")
         cfg.imu_noise = replace(ImuNoise(), **{k: float(v) for k, v in p["imu"].items()})
+    if p.get("gait") is not None:
+        if not isinstance(p["gait"], dict):
+            raise ConfigError(f"{config}: gait must be a mapping of GaitParams overrides")
+        cfg.gait = {str(k): _gait_value(k, v) for k, v in p["gait"].items()}
     if isinstance(p.get("shoe_noise"), dict):
         cfg.shoe_noise = replace(SensorNoise(),
                                  **{k: float(v) for k, v in p["shoe_noise"].items()})

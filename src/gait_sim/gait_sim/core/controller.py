@@ -116,6 +116,9 @@ class GaitParams:
     kp_ankle_preswing: float = 300.0   # trailing stance ankle after the other heel strike (0: off)
     kd_ankle_preswing: float = 10.0
     preswing_ramp: float = 0.03        # [-] phase over which the pre-swing gains fade in
+    preswing_phase_rate: float = 1.0   # [-] rate at which the trailing stance leg's knee/ankle
+    # reference runs through pre-swing (phase > 0.5): < 1 delays the toe-off posture (1: the
+    # reference's timing, the default)
 
     scale_with_speed: bool = True      # scale the thigh excursion with sqrt(v / v_ref)
     dynamic_similarity: bool = True    # scale stride time and excursion with the leg length
@@ -349,9 +352,22 @@ class GaitController:
         for side in SIDES:
             hip_i, knee_i, ankle_i = JOINT_INDEX[side]
             phi = self.phase(side, t)
-            ph = min(phi + p.swing_lead, 1.0) if st.swing[side] else phi
+            pre_rate = 1.0
+            if st.swing[side]:
+                ph = min(phi + p.swing_lead, 1.0)
+            elif side != st.lead and phi > 0.5 and p.preswing_phase_rate != 1.0:
+                # pre-swing timing (virtual constraint of the trailing leg): its knee and
+                # ankle run through the reference's pre-swing at this rate, so the toe-off
+                # posture (and with it the lift-off) comes later and double support lasts longer
+                pre_rate = p.preswing_phase_rate
+                ph = 0.5 + pre_rate * (phi - 0.5)
+            else:
+                ph = phi
             knee_d, knee_r = ref.angle("knee", ph)
             ankle_d, ankle_r = ref.angle("ankle", ph)
+            if pre_rate != 1.0:
+                knee_r *= pre_rate
+                ankle_r *= pre_rate
             thigh_d, thigh_r = ref.angle("thigh", ph)
             # stride length grows with sqrt(speed): scale the thigh excursion alike
             thigh_d = self._thigh_mean + amp * (thigh_d - self._thigh_mean)

@@ -465,14 +465,14 @@ CONTROL_FIELDS = (
     "clearance_width", "retraction", "retraction_slope", "retraction_min", "clearance_ankle",
     "kp_knee_preswing", "kd_knee_preswing", "kp_ankle_preswing", "kd_ankle_preswing",
     "preswing_ramp", "step_lift_knee", "step_knee", "step_kp_hip", "step_kd_hip",
-    "reaction_knee_flexion")
+    "reaction_knee_flexion", "preswing_phase_rate")
 (P_HAT_LEAN, P_KP_TORSO, P_KD_TORSO, P_KP_SWING_HIP, P_KD_SWING_HIP, P_KP_KNEE, P_KD_KNEE,
  P_KP_KNEE_ST, P_KD_KNEE_ST, P_KP_ANKLE, P_KD_ANKLE, P_KP_ANKLE_SW, P_KD_ANKLE_SW, P_C_D, P_C_V,
  P_D_REF, P_REACTION_GAIN, P_MAX_TORQUE, P_LIFT_TIME, P_REACTION_HIP, P_SWING_LEAD,
  P_CLEAR_KNEE, P_CLEAR_WIDTH, P_RETRACTION, P_RETRACTION_SLOPE, P_RETRACTION_MIN,
  P_CLEAR_ANKLE, P_KP_KNEE_PRE, P_KD_KNEE_PRE, P_KP_ANKLE_PRE, P_KD_ANKLE_PRE,
  P_PRESWING_RAMP, P_STEP_LIFT_KNEE, P_STEP_KNEE, P_STEP_KP_HIP,
- P_STEP_KD_HIP, P_REACTION_KNEE) = range(len(CONTROL_FIELDS))
+ P_STEP_KD_HIP, P_REACTION_KNEE, P_PRESWING_RATE) = range(len(CONTROL_FIELDS))
 # controller state vector ``st`` of :func:`gait_torques`
 (S_T, S_T_HS, S_PERIOD, S_V_CMD, S_AMP, S_LEAD, S_SWING_L, S_SWING_R, S_REACTING,
  S_REACTION_START, S_ANKLE_L, S_ANKLE_R, S_LOAD_L, S_LOAD_R, S_THIGH_MEAN, S_GAIN_SCALE,
@@ -538,14 +538,21 @@ def gait_torques(q: Array, v: Array, com: Array, com_vel: Array, st: Array, par:
         th_thigh = q[2 + _THIGH[side]]
         om_thigh = v[2 + _THIGH[side]]
         phi = base if side == lead else base + 0.5
+        pre_rate = 1.0
         if swing:
             ph = phi + par[P_SWING_LEAD]
             if ph > 1.0:
                 ph = 1.0
+        elif side != lead and phi > 0.5 and par[P_PRESWING_RATE] != 1.0:
+            pre_rate = par[P_PRESWING_RATE]
+            ph = 0.5 + pre_rate * (phi - 0.5)
         else:
             ph = phi
         knee_d, knee_r = _ref_angle(tables, TAB_KNEE, ph)
         ankle_d, ankle_r = _ref_angle(tables, TAB_ANKLE, ph)
+        if pre_rate != 1.0:
+            knee_r *= pre_rate
+            ankle_r *= pre_rate
         thigh_d, thigh_r = _ref_angle(tables, TAB_THIGH, ph)
         thigh_d = thigh_mean + amp * (thigh_d - thigh_mean)
         thigh_r *= amp

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass, field
-from typing import Any
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -73,6 +73,29 @@ class SensorNoise:
     pressure: float = 300.0          # [Pa]
 
 
+# GaitParams fields a TrialConfig sets itself (not overridable through TrialConfig.gait)
+_GAIT_FROM_TRIAL = ("speed", "reaction_delay", "reaction_gain", "harness_max_force")
+
+
+def gait_override_error(gait: dict[str, float]) -> str | None:
+    """Error message for a bad ``TrialConfig.gait`` override dict, else None."""
+    known = {f.name for f in fields(GaitParams)} - set(_GAIT_FROM_TRIAL)
+    bad = sorted(set(gait) - known)
+    if bad:
+        return (f"unknown gait parameter(s) {bad} (the trial's own keys "
+                f"{list(_GAIT_FROM_TRIAL)} are set at the top level)")
+    for key, value in gait.items():
+        if not math.isfinite(float(value)):
+            return f"gait.{key} = {value} is not finite"
+    rate = float(gait.get("preswing_phase_rate", 1.0))
+    if not 0.5 <= rate <= 1.0:
+        return f"gait.preswing_phase_rate {rate} outside 0.5..1"
+    toe_off = float(gait.get("toe_off_phase", 0.64))
+    if not toe_off <= 0.75:
+        return f"gait.toe_off_phase {toe_off} above 0.75"
+    return None
+
+
 @dataclass
 class TrialConfig:
     """Everything that defines a trial (all of it goes into the bag metadata)."""
@@ -96,6 +119,8 @@ class TrialConfig:
     truth_rate: float = 0.0           # [Hz] ground-truth slip/contact/body rate (0: = rate)
     subject: Subject = field(default_factory=Subject)
     subject_name: str = "default"
+    gait: dict[str, float] = field(default_factory=dict)  # GaitParams overrides (controller
+    # gains / timing, e.g. preswing_phase_rate); empty: the defaults (and no metadata keys)
     shoe: dict[str, Any] = field(default_factory=lambda: dict(DEFAULT_SHOE))
     axes: dict[str, dict[str, tuple[str, str, str]]] = field(
         default_factory=lambda: {s: dict(a) for s, a in DEFAULT_AXES.items()})
@@ -125,6 +150,9 @@ class TrialConfig:
                 return "slip step must be >= 1"
         if not 0.0 <= self.reaction_delay <= 2.0:
             return f"reaction_delay {self.reaction_delay} s outside 0..2"
+        err = gait_override_error(self.gait)
+        if err:
+            return err
         return self.subject.validate()
 
     def metadata(self) -> dict[str, str]:
@@ -139,6 +167,10 @@ class TrialConfig:
                 out["slip"] = "none"
             elif k in ("shoe", "axes", "misalignment_rpy"):
                 continue
+            elif k == "gait":
+                # only overrides are recorded (the default trial's metadata is unchanged)
+                for kk, vv in sorted(v.items()):
+                    out[f"gait.{kk}"] = repr(vv)
             else:
                 out[k] = repr(v)
         return out
@@ -207,7 +239,8 @@ class Trial:
         self.floor = Floor(cfg.floor_mu_static, cfg.floor_mu_dynamic, [])
         gait = GaitParams(speed=cfg.speed, reaction_delay=cfg.reaction_delay,
                           reaction_gain=cfg.reaction_gain,
-                          harness_max_force=cfg.harness_max_force)
+                          harness_max_force=cfg.harness_max_force,
+                          **cast(dict[str, Any], cfg.gait))
         self.walker = Walker(subj, self.sole, self.floor, gait, ContactParams(), cfg.dt,
                              compiled=compiled)
         self.layout = ShoeSensorLayout.from_geometry(shoe, self.sole.shoe_x)
