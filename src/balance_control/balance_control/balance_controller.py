@@ -41,7 +41,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from slip_bringup.node_utils import spin_node
+from slip_bringup.node_utils import diagnostics_timer, spin_node
 
 from balance_control.core.errors import BalanceControlError
 from balance_control.core.recovery import BalanceRecovery, RecoveryOutput
@@ -197,7 +197,7 @@ class BalanceController(Node):
         self._last_publish: tuple[float, int, int] = (math.nan, -1, -1)
         self._step_costs: deque[float] = deque(maxlen=1000)
         period = float(self.get_parameter("diagnostics_period").value)
-        self._diag_timer = self.create_timer(period, self._publish_diagnostics)
+        self._diag_timer = diagnostics_timer(self, period, self._publish_diagnostics)
         self.get_logger().info(
             f"balance_controller: m1={self.recovery.config.lip.m1:.2f} kg, "
             f"m2={self.recovery.config.lip.m2:.2f} kg, z_c={self.recovery.config.lip.z_c:.3f} m, "

@@ -60,7 +60,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
 from slip_bringup.core.shoe_cdr import ShoeCdrError, read_smart_shoe
-from slip_bringup.node_utils import STATE_QOS, diagnostic_status, run_node
+from slip_bringup.node_utils import STATE_QOS, diagnostic_status, diagnostics_timer, run_node
 
 from shoe_contact.core.errors import ContactInputError, ContactModelError, GeometryError
 from shoe_contact.core.estimator import (
@@ -383,7 +383,7 @@ class ContactEstimatorNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._sub = self.create_subscription(SmartShoe, "shoe/state", self._on_state, STATE_QOS,
                                              raw=True)
-        self._timer = self.create_timer(1.0, self._publish_diagnostics)
+        self._timer = diagnostics_timer(self, 1.0, self._publish_diagnostics)
         beams = 0 if self.estimator is None else int(self.estimator.grid.inside.sum())
         self.get_logger().info(
             f"{side} shoe: {self._sub.topic_name} -> {self._pub.topic_name} "

@@ -31,7 +31,15 @@ from slip_bringup.core.alignment import (
     aligner_from_timing,
     validate_timing,
 )
-from slip_bringup.node_utils import ERROR, OK, WARN, diagnostic_status, input_qos, run_node
+from slip_bringup.node_utils import (
+    ERROR,
+    OK,
+    WARN,
+    diagnostic_status,
+    diagnostics_timer,
+    input_qos,
+    run_node,
+)
 
 T = TypeVar("T")
 
@@ -100,7 +108,7 @@ class AlignedIngestNode(Node, Generic[T]):
         except ValueError as err:
             raise IngestConfigError(str(err)) from err
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self._diag_timer = self.create_timer(1.0, self.publish_diagnostics)
+        self._diag_timer = diagnostics_timer(self, 1.0, self.publish_diagnostics)
         self._last_counts = {s: 0 for s in self.sensors}
         self.output_publisher: Publisher | None = None  # set by the subclass (diagnostics)
         self._last_diag_ns: int | None = None

@@ -98,6 +98,22 @@ def _fmt(v: object) -> str:
     return str(v)
 
 
+def diagnostics_timer(node: Node, period_s: float, callback: Callable[[], None]) -> Any:
+    """The timer of a node's /diagnostics: on the steady clock, whatever ``use_sim_time`` says.
+
+    Diagnostics report the process (rates, counters, faults) to an operator, in wall time.
+    Their values and stamps still use the node clock. A timer on the ROS clock stops when
+    /clock stops (the end of a replay, a paused player), and Jazzy's EventsExecutor cannot
+    run ROS-clock timers on a simulated clock at all: its TimersManager has no simulated
+    time (ros2/rclcpp#2457, the same design in rclpy): fed a /clock every 1 ms, a 1 s timer
+    fired twice at 1.001 s, then at every /clock for about a second, then never again; in a
+    1 kHz soak the detectors' counters froze 30 s in.
+    """
+    from rclpy.clock import Clock, ClockType
+
+    return node.create_timer(period_s, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+
 EXECUTOR_ENV = "SLIPGUARD_EXECUTOR"
 #: executor of every SlipGuard process unless SLIPGUARD_EXECUTOR says otherwise
 DEFAULT_EXECUTOR = "events"

@@ -44,7 +44,7 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from slip_bringup.node_utils import run_node
+from slip_bringup.node_utils import diagnostics_timer, run_node
 
 from slip_detection.core.config import (
     PARAMETERS,
@@ -128,7 +128,7 @@ class SlipDetectorNode(Node):
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._sub = self.create_subscription(
             LegImu, "imu/leg", self._on_leg_imu, deep_qos, raw=True)
-        self._timer = self.create_timer(1.0, self._publish_diagnostics)
+        self._timer = diagnostics_timer(self, 1.0, self._publish_diagnostics)
         self.get_logger().info(
             f"{self.side} leg: {self._sub.topic_name} -> {self._pub_state.topic_name}, "
             f"{self._pub_event.topic_name} (gamma {self._values['indicator.gamma_deg_s2']} "
