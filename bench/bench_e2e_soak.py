@@ -141,6 +141,11 @@ def main() -> None:
     ap.add_argument("--graph", choices=("chain", "full"), default="chain",
                     help="chain: LegImu -> control -> rokad (default); full: pipeline_full.yaml "
                     "fed by slip_bag play --loop of a 1 kHz bag")
+    ap.add_argument("--front", choices=("dds", "composed"), default="dds",
+                    help="with --graph full: dds = slip_bag play publishes the raw sensors to "
+                    "the four ingest processes (default); composed = the four ingest nodes "
+                    "and the bag player in one process (slip_pipeline replay --only, "
+                    "intra-process: the raw samples never cross DDS), the rest as launched")
     ap.add_argument("--graph-file", default=None,
                     help="with --graph full: another graph file "
                     "(default config/pipeline_full.yaml)")
@@ -427,9 +432,17 @@ def full_graph_soak(args: argparse.Namespace) -> None:
     if args.nice:
         os.setpriority(os.PRIO_PROCESS, 0, args.nice)
     plog = (tmp / "pipeline.log").open("w")
-    pipe = subprocess.Popen(["slip_pipeline", "launch", str(graph), "--nice", str(args.nice)],
-                            env=env, stdout=plog, stderr=subprocess.STDOUT,
+    composed = args.front == "composed"
+    ingest = [spec.label for spec in load_graph(graph).nodes
+              if spec.executable in ("imu_ingest", "shoe_ingest")]
+    exclude = ["--exclude", ",".join(ingest)] if composed else []
+    pipe = subprocess.Popen(["slip_pipeline", "launch", str(graph), "--nice", str(args.nice),
+                             *exclude], env=env, stdout=plog, stderr=subprocess.STDOUT,
                             start_new_session=True)
+    # what the graph's first stage subscribes: the raw topics, or the ingest outputs
+    first = ([f"/{s}/{t}" for s in SIDES for t in ("imu/leg", "shoe/state")] if composed
+             else inputs)
+    player_label = "replay (ingest + player)" if composed else "slip_bag play"
     ctx = Context()
     rclpy.init(context=ctx, domain_id=DOMAIN)
     node = rclpy.create_node("e2e_soak_probe", context=ctx)
@@ -541,7 +554,7 @@ def full_graph_soak(args: argparse.Namespace) -> None:
                 if _label(p) not in ("slip_pipeline",)}
         pids["bench probe"] = os.getpid()
         if play is not None and play.poll() is None:
-            pids["slip_bag play"] = play.pid
+            pids[player_label] = play.pid
         return ({k: rss_mib(p) for k, p in pids.items()}, {k: cpu_of(p) for k, p in pids.items()})
 
     def arm(timeout: float = 60.0) -> str:
@@ -569,7 +582,7 @@ def full_graph_soak(args: argparse.Namespace) -> None:
     try:
         deadline = time.monotonic() + 180.0
         while not (node.count_publishers("/rokad/state") >= 1 and all(
-                node.count_subscribers(t) >= 1 for t in inputs)):
+                node.count_subscribers(t) >= 1 for t in first)):
             if time.monotonic() > deadline:
                 raise RuntimeError(f"graph did not come up in 180 s (see {tmp})")
             time.sleep(0.2)
@@ -581,11 +594,17 @@ def full_graph_soak(args: argparse.Namespace) -> None:
             if nice:
                 set_priority(os.getpid(), nice)
 
-        play = subprocess.Popen(
-            ["slip_bag", "play", str(bag), "--loop", "--clock", "--topics", *inputs,
-             "--wait-for-subscribers", "1", "--settle", "0.5", "-q"], env=env,
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True,
-            preexec_fn=niced)
+        if composed:  # runs past the soak's end: stopped by SIGINT like slip_bag play
+            command = ["slip_pipeline", "replay", str(graph), str(bag), "--only", ",".join(ingest),
+                       "--rate", "1", "--loop", "--duration", f"{args.minutes * 60:g}",
+                       "--linger", "2.5", "--wait-for", "/clock=1",
+                       *(f"--wait-for={t}=1" for t in first)]
+        else:
+            command = ["slip_bag", "play", str(bag), "--loop", "--clock", "--topics", *inputs,
+                       "--wait-for-subscribers", "1", "--settle", "0.5", "-q"]
+        play = subprocess.Popen(command, env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True, start_new_session=True,
+                                preexec_fn=niced)
         t0 = time.time()
         t_start[0] = t0
         rss0, cpu0 = snapshot()
@@ -597,7 +616,10 @@ def full_graph_soak(args: argparse.Namespace) -> None:
             time.sleep(min(1.0, max(0.0, end - time.time())))
             if play.poll() is not None:
                 text = play.stdout.read() if play.stdout else ""
-                raise RuntimeError(f"slip_bag play ended early: {text}")
+                if not composed:
+                    raise RuntimeError(f"slip_bag play ended early: {text}")
+                play_out = text
+                break
             if time.time() >= next_report:
                 next_report += args.every
                 rss, cpu = snapshot()
@@ -617,8 +639,12 @@ def full_graph_soak(args: argparse.Namespace) -> None:
                       f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
         rss1, cpu1 = snapshot()  # the graph's CPU over the played time (play still running)
         t_cpu = time.time() - t0
-        os.killpg(play.pid, signal.SIGINT)
-        play_out, _ = play.communicate(timeout=120)
+        if composed:  # the replay ends by itself after its --duration of bag time
+            if play.poll() is None:
+                play_out, _ = play.communicate(timeout=args.minutes * 60 + 300)
+        else:
+            os.killpg(play.pid, signal.SIGINT)
+            play_out, _ = play.communicate(timeout=120)
         clocker = threading.Thread(target=clock_on, daemon=True)
         clocker.start()
         # drain: the message counters stop moving (diagnostics come at 1 Hz; the CAN link
@@ -651,8 +677,11 @@ def full_graph_soak(args: argparse.Namespace) -> None:
     for line in play_out.splitlines():
         parts = line.split()
         if len(parts) == 2 and parts[0].startswith("/") and parts[1].isdigit():
-            played[parts[0]] = int(parts[1])
-    summary = next((ln for ln in play_out.splitlines() if "published" in ln), play_out[-300:])
+            played[parts[0]] = int(parts[1])  # slip_bag play: "  /topic  N"
+        elif len(parts) == 3 and parts[0].startswith("/") and parts[1] == "played":
+            played[parts[0]] = int(parts[2])  # slip_pipeline replay: "  /topic  played N"
+    summary = next((ln for ln in play_out.splitlines() if "published" in ln or "replayed" in ln),
+                   play_out[-300:])
     bag_s = sum(played.values()) / per_bag_s
     print(f"== full-graph soak {t_cpu:.0f} s at 1x: {summary.strip()}; {bag_s:.0f} s of bag "
           f"played in {t_cpu:.0f} s wall ({bag_s / t_cpu:.2f}x: below 1 means the player fell "
@@ -703,12 +732,13 @@ def full_graph_soak(args: argparse.Namespace) -> None:
     for key in samples[0][1]:
         series = [smp[1].get(key, float("nan")) for smp in samples] + [rss1.get(key, float("nan"))]
         cores = (cpu1.get(key, float("nan")) - samples[0][2].get(key, float("nan"))) / t_cpu
-        if key not in ("bench probe", "slip_bag play"):
+        if key not in ("bench probe", "slip_bag play"):  # the composed replay is graph too
             graph_cores += cores
         print(f"    {key:22s} " + " ".join(f"{v:6.1f}" for v in series)
               + f"   CPU {cores:.3f}")
-    print(f"  graph CPU without player and bench: {graph_cores:.2f} cores = core-s per bag-s "
-          "(1x)")
+    print(f"  graph CPU without {'bench' if composed else 'player and bench'}: "
+          f"{graph_cores:.2f} cores = core-s per bag-s (1x)"
+          + (" (the composed process hosts the ingest nodes and the player)" if composed else ""))
     print("  load average (1, 5, 15 min) at each report: "
           + "; ".join(", ".join(f"{x:.2f}" for x in ld) for ld in loads)
           + f"; at the end {', '.join(f'{x:.2f}' for x in os.getloadavg())}")

@@ -225,7 +225,7 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
            rate: float | None = None, loop: bool = False, duration: float | None = None,
            clock_period: float = 1e-3, chunk: float = 2e-3, tail: float = 0.5,
            wait_for: dict[str, int] | None = None, wait_timeout: float = 30.0,
-           arm: bool = False, executor_kind: str = "events",
+           arm: bool = False, linger: float = 0.0, executor_kind: str = "events",
            log: Any = None) -> ReplayResult:
     """Replay ``bag`` through ``graph`` composed in this process; record to ``out``.
 
@@ -247,6 +247,8 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
         wait_timeout: how long to wait for them, and for the ROKAD to arm [s].
         arm: arm the ROKAD (service /rokad/arm) before playing, as ``make demo`` does; a
             ROKAD that does not arm is logged and the replay goes on (it stays safe).
+        linger: keep the nodes spinning this long after the end [s of wall time]: their
+            1 Hz diagnostics then report the final counters.
         executor_kind: make_executor's kind for the nodes' services and steady timers.
         log: a ``callable(str)`` for progress lines (None: quiet).
 
@@ -318,7 +320,7 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
             executor.add_node(n)
         nodes.append(host)
         if wait_for:
-            _wait_for_subscribers(bus, wait_for, wait_timeout, executor)
+            _wait_for_subscribers(nodes, wait_for, wait_timeout, executor)
         if arm:
             answer = _arm(host, executor, wait_timeout)
             if log:
@@ -339,7 +341,12 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
                 executor.spin_once(wait)
                 for _ in range(EVENTS_PER_TURN - 1):
                     executor.spin_once(0.0)
-        interrupted = not player.done
+            interrupted = not player.done
+            # the nodes' 1 Hz diagnostics (steady clock) publish their final counters
+            t_end = time.monotonic() + linger
+            while time.monotonic() < t_end and rclpy.ok():
+                executor.spin_once(0.05)
+                bus.drain()
     except (KeyboardInterrupt, ExternalShutdownException):
         interrupted = True
     finally:
@@ -404,13 +411,23 @@ def _arm(host: Any, executor: Any, timeout: float) -> str:
     return f"NOT armed: {answer}"
 
 
-def _wait_for_subscribers(bus: IntraProcessBus, need: dict[str, int], timeout: float,
+def _wait_for_subscribers(nodes: list[Any], need: dict[str, int], timeout: float,
                           executor: Any) -> None:
-    """Spin until the composed publishers of ``need`` have that many DDS subscribers."""
+    """Spin until the nodes' publishers of ``need`` have that many DDS subscribers.
+
+    The composed subscriptions left DDS, so what is counted is outside this process.
+    """
+    pubs: dict[str, list[Any]] = {}
+    for n in nodes:
+        for pub in n.publishers:
+            pubs.setdefault(pub.topic_name, []).append(pub)
+    unknown = sorted(set(need) - set(pubs))
+    if unknown:
+        raise ReplayError(f"--wait-for: nothing in this process publishes {', '.join(unknown)}")
     deadline = time.monotonic() + timeout
     while True:
-        counts = bus.external_subscribers(list(need))
-        missing = {t: f"{counts.get(t, 0)}/{n}" for t, n in need.items() if counts.get(t, 0) < n}
+        counts = {t: max(p.get_subscription_count() for p in pubs[t]) for t in need}
+        missing = {t: f"{counts[t]}/{n}" for t, n in need.items() if counts[t] < n}
         if not missing:
             return
         if time.monotonic() > deadline:

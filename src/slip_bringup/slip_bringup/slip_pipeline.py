@@ -334,7 +334,7 @@ def cmd_replay(graph: Graph, overrides: dict[str, Path], ns: argparse.Namespace)
         wait_for = parse_wait_for(ns.wait_for) if ns.wait_for else None
         result = replay(graph, overrides, ns.bag, ns.out, rate=ns.rate, loop=ns.loop,
                         duration=ns.duration, clock_period=ns.clock_period,
-                        wait_for=wait_for, arm=ns.arm, log=_log)
+                        wait_for=wait_for, arm=ns.arm, linger=ns.linger, log=_log)
     except (ReplayError, ValueError) as err:
         raise PipelineError(str(err)) from err
     _log(f"replayed {result.bag_duration_s:.2f} s of bag"
@@ -408,6 +408,9 @@ def main(argv: list[str] | None = None) -> None:
                           "processes before playing")
     p_replay.add_argument("--arm", action="store_true",
                           help="arm the ROKAD (/rokad/arm) before playing, as make demo does")
+    p_replay.add_argument("--linger", type=float, default=0.0,
+                          help="keep the nodes up this many wall seconds after the end, so "
+                          "that their 1 Hz diagnostics report the final counters")
     p_replay.add_argument("--clock-period", type=float, default=1e-3,
                           help="/clock granularity [s of bag time] (default 0.001)")
     p_show = sub.add_parser("show", help="print the command line of every node")

@@ -57,18 +57,20 @@ def run(args, env):
 def test_every_sample_comes_out_once_and_timers_follow_the_bag(tmp_path, ros_env):
     bag = short_bag(tmp_path, 2.3)
     out = tmp_path / "out.mcap"
-    proc = run([graph(tmp_path), bag, "-o", out], ros_env)
+    proc = run([graph(tmp_path), bag, "-o", out, "--linger", "1.5"], ros_env)
     counts = {t.topic: int(t.count) for t in BagReader(out).topics()}
     frames = counts["/left/imu/leg"]
     raw = {t.topic: int(t.count) for t in BagReader(bag).topics()}
     # the aligner emits a frame per complete sample set: all but the last few of 2300
     assert raw["/left/imu/heel"] - 10 <= frames <= raw["/left/imu/heel"]
     assert counts["/left/slip_state"] == frames  # one SlipState per LegImu: none lost
-    # the 1 Hz diagnostics on the bag's clock: at 1 s and 2 s of bag time (the replay ends
-    # 0.5 s after the last sample, at 2.8 s), one per node
-    diag = [m for m in BagReader(out).messages(["/diagnostics"])]
-    assert len(diag) == 4
-    assert sorted({m.log_time_ns // 10**9 for m in diag}) == [1, 2]
+    # --linger: the nodes' 1 Hz diagnostics (steady clock) report the final counters
+    final: dict[str, dict[str, str]] = {}
+    for m in BagReader(out).messages(["/diagnostics"]):
+        for st in m.msg.status:
+            final[st.name] = {kv.key: kv.value for kv in st.values}
+    assert int(final["imu_ingest: left frames"]["frames"]) == frames
+    assert int(final["slip_detector: left"]["samples"]) == frames
     assert re.search(r"replayed 2\.\d+ s of bag", proc.stderr)
     assert f"/left/imu/heel  played {raw['/left/imu/heel']}" in proc.stdout
 
@@ -98,3 +100,26 @@ def test_bad_requests_name_the_fix(tmp_path, ros_env):
     none = subprocess.run(["slip_pipeline", "replay", str(g), str(empty)], env=ros_env,
                           capture_output=True, text=True, timeout=60)
     assert none.returncode != 0 and "none of the topics" in none.stderr
+
+
+def test_ros_clock_timers_of_sim_time_nodes_are_taken_over(ros_context):
+    from rclpy.clock import Clock, ClockType
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from slip_bringup.replay import take_sim_timers
+
+    sim = Node("sim_t", context=ros_context,
+               parameter_overrides=[Parameter("use_sim_time", value=True)])
+    wall = Node("wall_t", context=ros_context)
+    ticks: list[str] = []
+    sim.create_timer(0.5, lambda: ticks.append("sim"))
+    sim.create_timer(0.5, lambda: ticks.append("steady"),
+                     clock=Clock(clock_type=ClockType.STEADY_TIME))
+    wall.create_timer(0.5, lambda: ticks.append("wall"))
+    taken = take_sim_timers([sim, wall])
+    assert [(t.node, t.period_ns) for t in taken] == [("/sim_t", 500_000_000)]
+    assert len(list(sim.timers)) == 1 and len(list(wall.timers)) == 1  # the others stay
+    taken[0].callback()
+    assert ticks == ["sim"]
+    sim.destroy_node()
+    wall.destroy_node()
