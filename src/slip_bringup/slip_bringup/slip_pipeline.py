@@ -154,7 +154,7 @@ class _Child:
 
 
 def launch_processes(graph: Graph, overrides: dict[str, Path], duration: float | None,
-                     nice: int = 0) -> int:
+                     nice: int = 0, intra_process: bool = True) -> int:
     """Start every node as its own process and supervise them; returns the exit status."""
     stop = threading.Event()
     received: list[int] = []
@@ -174,7 +174,8 @@ def launch_processes(graph: Graph, overrides: dict[str, Path], duration: float |
                                        node_command(spec, overrides), spec.required, nice))
             else:
                 command = [sys.executable, "-m", "slip_bringup.slip_pipeline", "launch",
-                           str(graph.path), "--single-process", "--process", name]
+                           str(graph.path), "--single-process", "--process", name,
+                           *(["--no-intra-process"] if not intra_process else [])]
                 children.append(_Child(name, "process of " + ", ".join(s.label for s in specs),
                                        command, any(s.required for s in specs), nice))
         _log(f"graph {graph.name!r}: started {len(children)} processes "
@@ -266,17 +267,24 @@ def create_nodes(graph: Graph, overrides: dict[str, Path]) -> list[Any]:
 
 
 def launch_single_process(graph: Graph, overrides: dict[str, Path],
-                          duration: float | None) -> int:
+                          duration: float | None, intra_process: bool = True) -> int:
     """Run every node in this process on one executor (``make_executor``: events by default).
 
     The EventsExecutor runs the callbacks one at a time in C++'s event queue at a fraction of
     the CPU of rclpy's other executors (bench/bench_e2e_callback_cost.py); the nodes that
     need concurrency (rokad_driver, rokad_sim) run their loops in their own threads.
     ``SLIPGUARD_EXECUTOR=multi`` selects a MultiThreadedExecutor.
+
+    With ``intra_process`` (the default, not with the MultiThreadedExecutor, whose callbacks
+    run in its worker threads) the nodes exchange their messages through
+    slip_bringup.intra_process instead of DDS (the control process's 2 kHz SlipState, say);
+    other processes still get every topic over DDS.
     """
     import rclpy
+    from rclpy.clock import Clock, ClockType
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 
+    from slip_bringup.intra_process import IntraProcessBus
     from slip_bringup.node_utils import EXECUTOR_ENV, make_executor, profiled
 
     rclpy.init(args=["--ros-args"])
@@ -284,14 +292,24 @@ def launch_single_process(graph: Graph, overrides: dict[str, Path],
         # enough threads that a busy node (a 1 kHz device simulation) cannot starve the
         # others; the default is the number of CPUs (2 here)
         executor: Any = MultiThreadedExecutor(num_threads=max(4, len(graph.nodes) + 2))
+        intra_process = False
     else:
         executor = make_executor()
     nodes: list[Any] = []
     try:
         nodes.extend(create_nodes(graph, overrides))
+        composed = ""
+        if intra_process and len(nodes) > 1:
+            bus = IntraProcessBus()
+            bus.compose(nodes)
+            if bus.topics():
+                # what other threads (CAN notifiers, device loops) publish, every 2 ms
+                nodes[0].create_timer(2e-3, bus.drain,
+                                      clock=Clock(clock_type=ClockType.STEADY_TIME))
+                composed = f", intra-process: {', '.join(sorted(bus.topics()))}"
         for node in nodes:
             executor.add_node(node)
-        _log(f"graph {graph.name!r}: {len(nodes)} nodes in one process")
+        _log(f"graph {graph.name!r}: {len(nodes)} nodes in one process{composed}")
         if duration:
             timer_node = nodes[0]
             timer_node.create_timer(duration, lambda: rclpy.try_shutdown())
@@ -386,6 +404,9 @@ def main(argv: list[str] | None = None) -> None:
                           "autogroup), e.g. -10 on a shared non-real-time host; needs "
                           "CAP_SYS_NICE for negative values (default 0: unchanged)")
     p_launch.add_argument("--process", default=None, help=argparse.SUPPRESS)  # one group only
+    p_launch.add_argument("--no-intra-process", action="store_true",
+                          help="nodes sharing a process talk over DDS (default: directly, "
+                          "through slip_bringup.intra_process)")
     p_launch.add_argument("--exclude", default="", metavar="LABELS",
                           help="comma-separated labels of nodes not to start (e.g. the ones "
                           "a composed `replay --only` runs)")
@@ -439,8 +460,10 @@ def main(argv: list[str] | None = None) -> None:
             if ns.single_process:
                 if ns.nice and ns.process is None:  # this process only (not the caller's
                     os.setpriority(os.PRIO_PROCESS, 0, ns.nice)  # session autogroup)
-                sys.exit(launch_single_process(graph, overrides, ns.duration))
-            sys.exit(launch_processes(graph, overrides, ns.duration, ns.nice))
+                sys.exit(launch_single_process(graph, overrides, ns.duration,
+                                               not ns.no_intra_process))
+            sys.exit(launch_processes(graph, overrides, ns.duration, ns.nice,
+                                      not ns.no_intra_process))
     except (GraphError, PipelineError) as err:
         sys.exit(f"slip_pipeline: {err}")
     except BrokenPipeError:  # `slip_pipeline show ... | head`
