@@ -123,3 +123,63 @@ def test_ros_clock_timers_of_sim_time_nodes_are_taken_over(ros_context):
     assert ticks == ["sim"]
     sim.destroy_node()
     wall.destroy_node()
+
+
+def test_launched_process_composes_its_nodes_and_outside_gets_every_message(
+        tmp_path, ros_domain_id, ros_env):
+    import contextlib
+    import signal
+    import threading
+    import time
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from slip_msgs.msg import SlipState
+
+    bag = short_bag(tmp_path, 1.0)
+    g = graph(tmp_path)
+    g.write_text(g.read_text().replace("parameters: {use_sim_time: true}",
+                                       "parameters: {use_sim_time: true, input_reliability: "
+                                       "reliable, input_depth: 1000}", 1)
+                 .replace("    parameters: {use_sim_time: true}\n",
+                          "    parameters: {use_sim_time: true}\n    process: ctl\n")
+                 .replace("input_depth: 1000}\n", "input_depth: 1000}\n    process: ctl\n"))
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=ros_domain_id)
+    node = rclpy.create_node("outside_probe", context=ctx)
+    got: list[bytes] = []
+    node.create_subscription(SlipState, "/left/slip_state", got.append, QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE),
+        raw=True)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+
+    def spin() -> None:
+        with contextlib.suppress(ExternalShutdownException):
+            ex.spin()
+
+    spinner = threading.Thread(target=spin, daemon=True)
+    spinner.start()
+    launch = subprocess.Popen(["slip_pipeline", "launch", str(g)], env=ros_env,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        play = subprocess.run(["slip_bag", "play", str(bag), "-q", "--clock", "--rate", "0.5",
+                               "--wait-for-subscribers", "1", "--wait-timeout", "60"],
+                              env=ros_env, capture_output=True, text=True, timeout=120)
+        assert play.returncode == 0, play.stderr
+        deadline = time.monotonic() + 15.0
+        while len(got) < 990 and time.monotonic() < deadline:
+            time.sleep(0.1)
+    finally:
+        launch.send_signal(signal.SIGINT)
+        out, _ = launch.communicate(timeout=60)
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        spinner.join(timeout=5.0)
+    assert "2 nodes in one process, intra-process: /left/imu/leg" in out, out[-2000:]
+    # 1000 samples of five IMUs -> ~1000 LegImu -> one SlipState each, all of them outside
+    assert 990 <= len(got) <= 1000, out[-2000:]
