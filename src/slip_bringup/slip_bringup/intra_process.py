@@ -59,6 +59,8 @@ class _Endpoint:
     callback: Callable[[Any], Any]
     msg_type: type
     raw: bool
+    cpu_s: float = 0.0  # thread CPU time in the callback (with IntraProcessBus.timing)
+    calls: int = 0
 
 
 @dataclass
@@ -111,6 +113,8 @@ class IntraProcessBus:
         self._taps: list[Tap] = []
         self._outgoing: dict[str, list[_Outgoing]] = {}
         self.published: collections.Counter[str] = collections.Counter()
+        #: measure the thread CPU time of every subscriber callback (cost_table)
+        self.timing = False
 
     # -- composition --------------------------------------------------------------------------
     def compose(self, nodes: Sequence[Node], inputs: Iterable[tuple[str, type]] = (),
@@ -237,13 +241,30 @@ class IntraProcessBus:
             if ep.raw:
                 if data is None:
                     data = serialize_message(obj)
-                ep.callback(data)
+                arg = data
             else:
                 if obj is None:
                     assert data is not None
                     obj = deserialize_message(data, ep.msg_type)
-                ep.callback(obj)
+                arg = obj
+            if self.timing:
+                t0 = time.thread_time()
+                ep.callback(arg)
+                ep.cpu_s += time.thread_time() - t0  # includes what it published
+                ep.calls += 1
+            else:
+                ep.callback(arg)
         topic.delivered += 1
+
+    def cost_table(self) -> list[tuple[str, str, int, float]]:
+        """(topic, subscriber, calls, CPU s) per endpoint, most expensive first (timing on).
+
+        A callback's time includes the deliveries of what it published only when they ran
+        nested, which the bus never does: each row is the callback's own work.
+        """
+        rows = [(t.name, e.node, e.calls, e.cpu_s) for t in self._topics.values()
+                for e in t.endpoints]
+        return sorted(rows, key=lambda r: -r[3])
 
 
 def _type_of(endpoint: Any) -> type:

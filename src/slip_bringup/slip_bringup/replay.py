@@ -23,6 +23,7 @@ runs faster; a fast replay measures the software, a 1x replay the whole loop.
 
 from __future__ import annotations
 
+import os
 import time
 from collections import Counter
 from collections.abc import Iterator
@@ -36,6 +37,8 @@ from slip_bringup.core.graph import Graph
 from slip_bringup.core.playback import NS_PER_S, loop_pass_ns, shift_header_stamp
 from slip_bringup.intra_process import IntraProcessBus
 
+#: set to print the CPU time of every subscriber callback after a replay
+TIMING_ENV = "SLIPGUARD_REPLAY_TIMING"
 #: executor events run between two turns of the player (fast replays)
 EVENTS_PER_TURN = 4
 #: time between the last message of a --loop pass and the first of the next [ns]
@@ -279,6 +282,7 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
     interrupted = False
     player: _Player | None = None
     bus = IntraProcessBus()
+    bus.timing = bool(os.environ.get(TIMING_ENV))
     executor: Any = None
     try:
         nodes = create_nodes(graph, overrides)
@@ -359,6 +363,10 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
         rclpy.try_shutdown()
         if writer is not None:
             writer.close()
+    if bus.timing and log:
+        for topic, who, calls, cpu_s in bus.cost_table():
+            log(f"  {cpu_s:8.3f} s CPU {calls:8d} calls {1e6 * cpu_s / max(calls, 1):7.1f} us  "
+                f"{who} <- {topic}")
     wall, cpu = time.monotonic() - t_wall0, time.process_time() - t_cpu0
     if player is not None and player.wall_s > 0:
         wall, cpu = player.wall_s, player.cpu_s
