@@ -233,6 +233,9 @@ def main() -> None:
                     help="play --fast without --follow (open loop: floods the graph's queues)")
     ap.add_argument("--window", type=float, default=0.05,
                     help="play --follow window [s of bag time in flight]")
+    ap.add_argument("--composed", action="store_true",
+                    help="slip_pipeline replay: every node, the player and the recorder in one "
+                    "process, intra-process transport (no DDS)")
     args = ap.parse_args()
     bag = trial_bag(args.bag)
     tmp = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="e2e_replay_"))
@@ -241,6 +244,9 @@ def main() -> None:
     rec_path.unlink(missing_ok=True)
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                PYTHONUNBUFFERED="1")
+    if args.composed:
+        composed_replay(args, bag, tmp, env)
+        return
     graph = ROOT / "config" / "pipeline_full.yaml"
     if args.sim_time:
         graph = sim_time_graph(graph, tmp)
@@ -296,7 +302,7 @@ def main() -> None:
             probe.close()
     m = re.search(r"published (\d+) messages in ([\d.]+) s .*acknowledged ([\d.]+) s later",
                   play.stdout)
-    n_in, dur = counts(bag)
+    _, dur = counts(bag)
     print(f"play: exit {play.returncode}, {t_play:.1f} s wall including start-up; "
           + (f"{m.group(1)} messages in {m.group(2)} s, acked {m.group(3)} s later"
              if m else f"no summary: {play.stdout[-300:]} {play.stderr[-300:]}"))
@@ -314,6 +320,13 @@ def main() -> None:
     if not rec_path.is_file():
         print(f"no recording (see {tmp / 'record.log'})")
         return
+    report_counts(bag, rec_path, graph, tmp, env, args.keep)
+
+
+def report_counts(bag: Path, rec_path: Path, graph: Path, tmp: Path, env: dict[str, str],
+                  keep: str | None) -> None:
+    """Expected vs recorded per output topic, then slip_eval report on the recording."""
+    n_in, _ = counts(bag)
     n_out, _ = counts(rec_path)
     rows = []
     dec = decimation(graph)
@@ -340,9 +353,34 @@ def main() -> None:
                              str(bag), "--out", str(tmp / "report")], env=env,
                             capture_output=True, text=True)
     print(report.stdout.strip() or report.stderr.strip()[-500:])
-    if not args.keep:
+    if not keep:
         shutil.rmtree(tmp, ignore_errors=True)
     sys.stdout.flush()
+
+
+def composed_replay(args: argparse.Namespace, bag: Path, tmp: Path, env: dict[str, str]) -> None:
+    """``--composed``: slip_pipeline replay (the graph, player and recorder in one process)."""
+    graph = ROOT / "config" / "pipeline_full.yaml"
+    rec_path = tmp / "recorded.mcap"
+    pace = ["--rate", str(args.rate)] if args.rate else []
+    print(f"bench_e2e_replay --composed: {bag.name} through {graph.name} composed in one "
+          f"process (slip_pipeline replay{' --arm' if args.arm else ''}), domain {DOMAIN}, "
+          f"load average before {', '.join(f'{x:.1f}' for x in os.getloadavg())}", flush=True)
+    ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    run = subprocess.run(["slip_pipeline", "replay", str(graph), str(bag), "-o", str(rec_path),
+                          *pace, *(["--arm"] if args.arm else [])], env=env,
+                         capture_output=True, text=True, timeout=1800)
+    ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    for line in run.stderr.splitlines():
+        if line.startswith("[slip_pipeline]"):
+            print(line)
+    if run.returncode != 0:
+        print(f"replay failed (exit {run.returncode}): {run.stderr[-1500:]}")
+        return
+    print(f"process CPU of the replay incl. start-up: "
+          f"{ru1.ru_utime + ru1.ru_stime - ru0.ru_utime - ru0.ru_stime:.1f} s; load average "
+          f"after {', '.join(f'{x:.1f}' for x in os.getloadavg())}")
+    report_counts(bag, rec_path, graph, tmp, env, args.keep)
 
 
 if __name__ == "__main__":
