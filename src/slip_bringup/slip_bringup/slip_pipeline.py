@@ -310,9 +310,9 @@ def launch_single_process(graph: Graph, overrides: dict[str, Path],
         for node in nodes:
             executor.add_node(node)
         _log(f"graph {graph.name!r}: {len(nodes)} nodes in one process{composed}")
-        if duration:
-            timer_node = nodes[0]
-            timer_node.create_timer(duration, lambda: rclpy.try_shutdown())
+        if duration:  # wall time (a node on /clock would never see it without a player)
+            nodes[0].create_timer(duration, lambda: rclpy.try_shutdown(),
+                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
         with profiled(graph.nodes[0].process or graph.name if graph.nodes else graph.name):
             executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
