@@ -8,6 +8,7 @@ side (each session then draws domain ids from its own range).
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import os
 from collections.abc import Iterator
@@ -62,3 +63,32 @@ def ros_context(ros_domain_id: int) -> Iterator[Any]:
         yield ctx
     finally:
         rclpy.try_shutdown(context=ctx)
+
+
+@pytest.fixture
+def spin_in_thread() -> Iterator[Any]:
+    """``spin_in_thread(executor)`` spins it in a daemon thread until the test ends.
+
+    The executor is shut down and the thread joined at teardown; a context shutdown ends
+    the spin quietly.
+    """
+    import threading
+
+    from rclpy.executors import ExternalShutdownException
+
+    started: list[tuple[Any, threading.Thread]] = []
+
+    def start(executor: Any) -> threading.Thread:
+        def spin() -> None:
+            with contextlib.suppress(ExternalShutdownException):
+                executor.spin()
+
+        thread = threading.Thread(target=spin, daemon=True)
+        thread.start()
+        started.append((executor, thread))
+        return thread
+
+    yield start
+    for executor, thread in started:
+        executor.shutdown()
+        thread.join(timeout=5.0)

@@ -126,15 +126,13 @@ def test_ros_clock_timers_of_sim_time_nodes_are_taken_over(ros_context):
 
 
 def test_launched_process_composes_its_nodes_and_outside_gets_every_message(
-        tmp_path, ros_domain_id, ros_env):
-    import contextlib
+        tmp_path, ros_domain_id, ros_env, spin_in_thread):
     import signal
-    import threading
     import time
 
     import rclpy
     from rclpy.context import Context
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     from slip_msgs.msg import SlipState
@@ -156,16 +154,16 @@ def test_launched_process_composes_its_nodes_and_outside_gets_every_message(
         raw=True)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
-
-    def spin() -> None:
-        with contextlib.suppress(ExternalShutdownException):
-            ex.spin()
-
-    spinner = threading.Thread(target=spin, daemon=True)
-    spinner.start()
+    spin_in_thread(ex)
     launch = subprocess.Popen(["slip_pipeline", "launch", str(g)], env=ros_env,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
+        # play only once the detector's SlipState publisher is matched here: what it
+        # publishes before discovery is gone (volatile), which is not what is tested
+        deadline = time.monotonic() + 60.0
+        while node.count_publishers("/left/slip_state") < 1 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(1.0)  # the match is mutual only after both sides saw each other
         play = subprocess.run(["slip_bag", "play", str(bag), "-q", "--clock", "--rate", "0.5",
                                "--wait-for-subscribers", "1", "--wait-timeout", "60"],
                               env=ros_env, capture_output=True, text=True, timeout=120)
@@ -179,7 +177,6 @@ def test_launched_process_composes_its_nodes_and_outside_gets_every_message(
         ex.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
-        spinner.join(timeout=5.0)
     assert "2 nodes in one process, intra-process: /left/imu/leg" in out, out[-2000:]
     # 1000 samples of five IMUs -> ~1000 LegImu -> one SlipState each, all of them outside
     assert 990 <= len(got) <= 1000, out[-2000:]
