@@ -97,8 +97,13 @@ nodes:
     params: [subject.yaml, rokad_driver.yaml]
     # 1 s device status/heartbeat watchdogs: ten Python processes share two non-real-time
     # cores here and the rokad process stalled for more than 0.3 s during replays (the
-    # defaults in config/rokad_driver.yaml are 50 ms / 0.3 s; use 10-20 ms on an RT host)
-    parameters: {use_sim_time: true, status_timeout: 1.0, heartbeat_timeout: 1.0}
+    # defaults in config/rokad_driver.yaml are 50 ms / 0.3 s; use 10-20 ms on an RT host).
+    # command_timeout (wall time after arrival) 1 s as well: make demo replays at 0.1x, so
+    # balance_controller's 100 Hz of bag time arrive every 0.1 s of wall time, right at the
+    # 0.1 s default: STALE_COMMAND flickered between stances. A command still expires at its
+    # stamp + duration (0.2 s) on the replay's clock.
+    parameters: {use_sim_time: true, status_timeout: 1.0, heartbeat_timeout: 1.0,
+                 command_timeout: 1.0}
     process: rokad
   - label: rokad_sim
     package: rokad_driver

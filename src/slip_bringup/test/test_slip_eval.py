@@ -143,6 +143,11 @@ def test_faults_and_diagnostic_errors(tmp_path: Path) -> None:
     text = "\n".join(verdict_lines(v))
     assert "STALE_COMMAND" in text and "LIMIT" in text and "IMU silent" in text
     assert "stale command" in text
+    # when each flag was set: one run from 1.5 s to the last state of the bag
+    ((start, end),) = v.safety.flag_spans["STALE_COMMAND"]
+    assert 1.5 <= start < 1.51 and end > start + 0.1
+    assert v.safety.flag_spans["LIMIT"] == v.safety.flag_spans["STALE_COMMAND"]
+    assert f"STALE_COMMAND set in 1 span(s): {start:.3f}-{end:.3f} s" in text
 
 
 def test_outputs_only_and_truth_from_trial(tmp_path: Path) -> None:

@@ -337,6 +337,8 @@ class SafetySummary:
 
     fault_flags: int = 0
     fault_first: float = math.nan
+    #: per FAULT_* name, the (start, end) stamps of the /rokad/state runs with that bit set
+    flag_spans: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
     bad_states: list[tuple[float, str]] = field(default_factory=list)
     events: list[tuple[float, str]] = field(default_factory=list)
     diagnostic_errors: list[DiagnosticEntry] = field(default_factory=list)
@@ -357,6 +359,13 @@ def safety_summary(run: RecordedRun) -> SafetySummary:
         if len(nz):
             s.fault_flags = int(np.bitwise_or.reduce(flags))
             s.fault_first = float(st["t"][nz[0]])
+            t = st["t"]
+            for bit, name in FAULT_BITS.items():
+                on = (flags & bit) != 0
+                if on.any():
+                    edges = np.flatnonzero(np.diff(np.r_[0, on.astype(np.int8), 0]))
+                    s.flag_spans[name] = [(float(t[a]), float(t[b - 1]))
+                                          for a, b in zip(edges[::2], edges[1::2], strict=True)]
         bad = np.flatnonzero(st["state"] >= 3)
         if len(bad):
             s.bad_states.append((float(st["t"][bad[0]]),
@@ -503,6 +512,11 @@ def verdict_lines(v: Verdict) -> list[str]:
         if sf.fault_flags:
             out.append(f"safety: fault flags {sf.fault_flags:#x} "
                        f"({', '.join(fault_names(sf.fault_flags))}) from {_s(sf.fault_first)}")
+            for name, spans in sf.flag_spans.items():
+                shown = ", ".join(f"{a:.3f}-{b:.3f} s" for a, b in spans[:3])
+                out.append(f"  {name} set in {len(spans)} span(s): {shown}"
+                           + (" ..." if len(spans) > 3 else "")
+                           + f" ({sum(b - a for a, b in spans):.3f} s in all)")
         for t, n in sf.bad_states:
             out.append(f"safety: device {n} at {_s(t)}")
         for t, e in sf.events[:5]:
