@@ -180,3 +180,34 @@ def test_launched_process_composes_its_nodes_and_outside_gets_every_message(
     assert "2 nodes in one process, intra-process: /left/imu/leg" in out, out[-2000:]
     # 1000 samples of five IMUs -> ~1000 LegImu -> one SlipState each, all of them outside
     assert 990 <= len(got) <= 1000, out[-2000:]
+
+
+def test_truncated_bag_and_interrupted_replay_keep_what_was_recorded(tmp_path, ros_env):
+    import signal
+    import time
+
+    bag = short_bag(tmp_path, 2.0)
+    cut = tmp_path / "cut.mcap"
+    data = bag.read_bytes()
+    cut.write_bytes(data[: len(data) * 2 // 3])  # a recording whose writer was killed
+    out = tmp_path / "cut_out.mcap"
+    proc = run([graph(tmp_path), cut, "-o", out], ros_env)
+    assert "the bag is damaged" in proc.stderr
+    frames = {t.topic: int(t.count) for t in BagReader(out).topics()}
+    assert frames["/left/slip_state"] == frames["/left/imu/leg"] > 0
+    # SIGINT in the middle of a paced replay: exit 130, the recording is complete and readable
+    live = tmp_path / "live.mcap"
+    p = subprocess.Popen(["slip_pipeline", "replay", str(graph(tmp_path)), str(bag), "-o",
+                          str(live), "--rate", "0.5"], env=ros_env, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    assert p.stderr is not None
+    for line in p.stderr:
+        if "replaying" in line:
+            break
+    time.sleep(1.5)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err[-2000:]
+    assert "interrupted" in err
+    got = {t.topic: int(t.count) for t in BagReader(live).topics()}
+    assert 0 < got["/left/slip_state"] == got["/left/imu/leg"] < 2000
