@@ -11,6 +11,11 @@
     reaction_delay: 0.2          # [s] slip onset to the compensatory reaction (seed ch. 6.7)
     harness_max_force: 60.0      # [N] saturation of the horizontal hip guide force (0: off)
     truth_rate: 0.0              # [Hz] ground-truth slip/contact/body rate (0: the sensor rate)
+    # gait:                      # optional GaitParams overrides (gait_sim.core.controller),
+    #   preswing_phase_rate: 0.9 # recorded in the bag metadata as gait.<name>; none by default.
+    #   kp_ankle_preswing: 400.0 # This pair: double stance 23.0 -> 25.0 % at 1.2 m/s, but the
+    #                            # leading foot unloads to 0.22 BW in weight acceptance at
+    #                            # 1.0 m/s (docs/gait_sim.md, "Double stance")
     imu:
       accel_noise: 0.04          # [m/s^2] white noise std per sample
       gyro_noise: 0.004          # [rad/s]
