@@ -217,3 +217,25 @@ def test_kernel_equals_reference_for_any_parameters(mass: float, k_e: float, sig
     assert np.allclose(a.u, b.u, rtol=1e-7, atol=1e-8 * scale)
     assert np.allclose(a.impulse, b.impulse, rtol=1e-7,
                        atol=1e-8 * max(float(np.abs(b.impulse).max()), 1e-15))
+
+
+def test_fingertip_sigma1_option_and_tip_velocity_record() -> None:
+    # the literal reading: σ1^i = 2 sqrt(σ0^i m) with the beam tip mass; the option sets the
+    # lumped σ1 of Table 3.2 directly (split over the N beams like σ0 and σ2, ch. 3.2.2)
+    literal = FingertipSetup()
+    net, _, _ = literal.build()
+    m = literal.density * literal.beam_side**2 * literal.beam_height
+    assert net.p.sigma1 == pytest.approx(2.0 * np.sqrt(literal.sigma0_total / net.n * m))
+    assert literal.sigma1_total is None
+    net2, _, _ = FingertipSetup(sigma1_total=800.0).build()
+    assert net2.p.sigma1 * net2.n == pytest.approx(800.0)
+    assert net2.p.sigma0 == net.p.sigma0 and net2.p.mass == net.p.mass
+    # tip_velocity is the mean tip speed of every sample: it integrates to the final mean u_x
+    from shoe_contact.core.fingertip import run_fingertip
+    run = run_fingertip(FingertipSetup(), 0.3, sample=0.01, profile_every=0.1)
+    vn, _, _ = FingertipSetup().build_network()
+    vn.advance(0.3, np.array([8.8e-4, 0.0]), max_steps=None)
+    assert float(np.sum(run.tip_velocity) * 0.01) == pytest.approx(float(vn.u[:, 0].mean()),
+                                                                   rel=1e-3)
+    # first loading, all stuck: the tips lag the stage (bristles and bending take the load)
+    assert 0.0 < run.tip_velocity[-1] < 8.8e-4

@@ -79,6 +79,9 @@ class FingertipSetup:
     #: v_d of the dissipative sigma1(v) = sigma1 exp(-(v/v_d)^2) (Olsson et al. 1998);
     #: None = the seed's constant sigma1 = 2 sqrt(sigma0 m) (verlet scheme only)
     sigma1_decay_velocity: float | None = None
+    #: [N s/m] lumped σ1 of Table 3.2; None = 2 sqrt(σ0 m) with the beam tip mass m = ρ a^2 h
+    #: per beam (the literal reading). ``identified()`` sets 2 sqrt(σ0 M) of a lumped mass M.
+    sigma1_total: float | None = None
 
     def grid(self) -> BeamGrid:
         """Beams of the circular patch."""
@@ -107,7 +110,7 @@ class FingertipSetup:
         mass = self.density * self.beam_side**2 * self.beam_height
         params = LugreParams.from_totals(
             act.size, mass, self.k_total, self.sigma0_total, self.sigma2_total,
-            self.mu_s, self.mu_c, self.v_s, self.alpha, k_e)
+            self.mu_s, self.mu_c, self.v_s, self.alpha, k_e, sigma1_total=self.sigma1_total)
         x, y = gx[act], gy[act]
         net = LugreNetwork(stiff, params, self.normal_load(x, y), h_max=self.h_max,
                            fast_step_factor=self.fast_step_factor,
@@ -149,6 +152,8 @@ class FingertipRun:
     steps: int = 0
     cpu_seconds: float = 0.0
     extra: dict[str, float] = field(default_factory=dict)
+    #: [m/s] patch-mean tip velocity along x over every ``sample`` interval
+    tip_velocity: FloatArray = field(default_factory=lambda: np.zeros(0))
 
 
 def run_fingertip(
@@ -170,6 +175,7 @@ def run_fingertip(
     fr = np.zeros(n)
     disp = np.zeros(n)
     sf = np.zeros(n)
+    tip_v = np.zeros(n)
     prof_t: list[float] = []
     profs: list[FloatArray] = []
     maps: list[FloatArray] = []
@@ -180,7 +186,9 @@ def run_fingertip(
     t0 = _time.process_time()
     for k in range(n):
         t_start = net.time
+        u_start = float(net.u[:, 0].mean())
         steps += net.advance(sample, sd)
+        tip_v[k] = (float(net.u[:, 0].mean()) - u_start) / (net.time - t_start)
         slip = net.slipping()
         t[k] = net.time
         fr[k] = float(net.take_impulse()[:, 0].sum()) / (net.time - t_start)
@@ -194,7 +202,7 @@ def run_fingertip(
     cpu = _time.process_time() - t0
     return FingertipRun(t, fr, disp, sf, x, y, net.f_z.copy(), np.array(prof_t),
                         np.array(profs), x[centre][order], np.array(maps), np.array(slid),
-                        steps, cpu)
+                        steps, cpu, tip_velocity=tip_v)
 
 
 @dataclass(frozen=True)
