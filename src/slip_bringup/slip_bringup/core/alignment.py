@@ -197,6 +197,13 @@ class StampAligner(Generic[T]):
     def _drain(self) -> list[AlignedFrame[T]]:
         out: list[AlignedFrame[T]] = []
         while True:
+            if not all(self._queues.values()):
+                # a sensor has no sample yet (4 of 5 pushes of a frame): only max_wait can
+                # drop something, and only if some head has waited longer than it (the
+                # general rule below checks the oldest-stamp head, which is one of them)
+                waiting = [r[0] for r in self._received.values() if r]
+                if not waiting or self._recv_now - min(waiting) <= self.max_wait_ns:
+                    return out
             heads = {s: q[0] for s, q in self._queues.items() if q}
             if not heads:
                 return out
