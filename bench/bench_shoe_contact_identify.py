@@ -257,6 +257,8 @@ def main() -> None:
     ap.add_argument("--maxfev", type=int, default=24)
     ap.add_argument("--check", type=float, nargs=2, metavar=("E", "SIGMA1"), default=None,
                     help="only the out-of-sample checks of E [Pa], sigma1 [N s/m]")
+    ap.add_argument("--no-half-step", action="store_true",
+                    help="skip the repeat of the checks at half the step")
     ap.add_argument("--sigma1-from-specimen", action="store_true",
                     help="sigma1 = 2 sqrt(sigma0 M) with M the hollow specimen of Table 3.1 "
                          "(not fitted); identify E alone (bounded Brent)")
@@ -280,8 +282,9 @@ def main() -> None:
           f"R1 45 / h1 10 mm cap removed; beam tip masses {1e3 * tips:.1f} g")
     print("out-of-sample checks:")
     checks(candidate(e, s1, args.step_factor), args.duration)
-    print("same at half the step:")
-    checks(candidate(e, s1, args.step_factor / 2.0), args.duration)
+    if not args.no_half_step:
+        print("same at half the step:")
+        checks(candidate(e, s1, args.step_factor / 2.0), args.duration)
 
 
 if __name__ == "__main__":

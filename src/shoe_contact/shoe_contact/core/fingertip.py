@@ -31,6 +31,16 @@ that E contradicts Table 3.1's own contact radius (Hertz with E = 0.2 MPa: 25 mm
 2 MPa: 11 mm against r = 10 mm), so the default stays E = 2 MPa. Olsson's σ1(v) with
 v_d = v_s changes nothing (15.5 N / 0.50 s), with v_d = 0.2 v_s the cycle is longer
 (16.9 N / 1.0 s).
+
+Session 4 (``bench/bench_shoe_contact_identify.py``, docs "Session 4"): the two values the
+seed leaves open - E (Table 3.1 "2e5" under [MPa]) and the m of σ1 = 2 sqrt(σ0 m) (Table 3.2
+gives no m; ``sigma1_total`` sets the lumped σ1) - identified from the steady cycle of
+Fig. 3.5(c) alone: E = 1.23e6 Pa with σ1 = 1636 N s/m, or σ1 = 557 N s/m from the specimen
+mass (78 g) with E = 4.39e5 Pa, both give ~7.5-8 N / 0.18-0.19 s in 15-20 s, but their
+transient (4-6 s) period is 31 % long and their amplitude does not grow from 5 s to 15 s
+(a constant-parameter network settles within ~1 s), the first needs an unphysical 0.67 kg
+and the second an E whose Hertz radius is 19 mm against r = 10 mm. Not adopted: the
+defaults stay the literal reading.
 """
 
 from __future__ import annotations
