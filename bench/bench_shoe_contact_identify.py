@@ -27,9 +27,13 @@ amplitude from transient to steady, the stick slope (constant, seed A/T = 45 N/s
 mass M = (σ1/2)^2 / σ0 against the specimen mass from the Table 3.1 geometry, Fig. 3.6 (outer
 ring slides first) and Fig. 3.8 (double -> central peak), and the same run at half the step.
 
-    python bench/bench_shoe_contact_identify.py              # grid + Nelder-Mead + checks
+    python bench/bench_shoe_contact_identify.py          # checks of the two session-4 fits (~30 s)
+    python bench/bench_shoe_contact_identify.py --identify               # grid + Nelder-Mead
     python bench/bench_shoe_contact_identify.py --sigma1-from-specimen  # σ1 from M, E fitted
     python bench/bench_shoe_contact_identify.py --check E SIGMA1        # checks of one pair
+
+The default (what ``make bench`` runs) only repeats the out-of-sample checks of the two fits
+found in session 4, at the fit step; ``--identify`` redoes the search (~13 min CPU).
 """
 
 from __future__ import annotations
@@ -59,6 +63,9 @@ SS_WINDOW = (15.0, 20.0)
 TR_WINDOW = (4.0, 6.0)
 E_RANGE = (2e5, 2e6)
 S1_RANGE = (171.0, 3000.0)
+#: results of ``--identify`` and ``--sigma1-from-specimen`` (session 4)
+SESSION4_FITS = {"E and sigma1 fitted": (1.23e6, 1636.0),
+                 "sigma1 from the specimen mass, E fitted": (4.39e5, 557.0)}
 
 
 @dataclasses.dataclass
@@ -255,6 +262,8 @@ def main() -> None:
     ap.add_argument("--step-factor", type=float, default=0.047)
     ap.add_argument("--grid", type=int, default=5)
     ap.add_argument("--maxfev", type=int, default=24)
+    ap.add_argument("--identify", action="store_true",
+                    help="redo the grid + Nelder-Mead identification (~13 min CPU)")
     ap.add_argument("--check", type=float, nargs=2, metavar=("E", "SIGMA1"), default=None,
                     help="only the out-of-sample checks of E [Pa], sigma1 [N s/m]")
     ap.add_argument("--no-half-step", action="store_true",
@@ -268,6 +277,11 @@ def main() -> None:
     print(f"fingertip identification on the steady cycle (seed {SEED_SS[0]} N / {SEED_SS[1]} s, "
           f"cycles peaking in {SS_WINDOW[0]:g}-{SS_WINDOW[1]:g} s); load "
           f"{os.getloadavg()[0]:.1f}")
+    if not (args.identify or args.sigma1_from_specimen or args.check):
+        for label, (e, s1) in SESSION4_FITS.items():
+            print(f"{label} (session 4; not adopted, docs/shoe_contact.md):")
+            checks(candidate(e, s1, args.step_factor), args.duration)
+        return
     if args.check is not None:
         e, s1 = args.check
     elif args.sigma1_from_specimen:
