@@ -206,8 +206,12 @@ class _Player:
                 self._clock(self._next_clock_ns)
             if target >= end:
                 self.finish()
+            target = min(target, end)
         elif target >= self._next_clock_ns and self._next.log_ns > self._next_clock_ns:
             self._clock(min(target, self._next.log_ns - 1))
+        # the bag is played up to the target even where it has no message (a gap longer
+        # than a chunk, a 100 Hz bag, the tail): the next turn goes on from there
+        self.now_ns = max(self.now_ns, target)
         self.bus.drain()
 
     def finish(self) -> None:
@@ -226,7 +230,7 @@ def _header_first(msg_type: type) -> bool:
 
 def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None, *,
            rate: float | None = None, loop: bool = False, duration: float | None = None,
-           clock_period: float = 1e-3, chunk: float = 2e-3, tail: float = 0.5,
+           clock_period: float = 1e-2, chunk: float = 2e-3, tail: float = 0.5,
            wait_for: dict[str, int] | None = None, wait_timeout: float = 30.0,
            arm: bool = False, linger: float = 0.0, executor_kind: str = "events",
            log: Any = None) -> ReplayResult:
@@ -243,7 +247,8 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
         loop: play the bag again and again, each pass shifted in time by the played span
             plus 1 ms (log times, /clock and leading header stamps), until ``duration``.
         duration: stop after this much bag time [s] (None: the end of the bag).
-        clock_period: /clock granularity [s of bag time].
+        clock_period: /clock granularity [s of bag time] (10 ms: 100 Hz, as slip_bag play; a
+            1 kHz /clock costs every use_sim_time process of a graph ~5 % of a core).
         chunk: bag time per executor turn in the fast mode [s].
         tail: bag time /clock keeps running after the last message [s].
         wait_for: topic -> DDS subscribers (in other processes) to wait for before playing.

@@ -432,8 +432,8 @@ def main(argv: list[str] | None = None) -> None:
     p_replay.add_argument("--linger", type=float, default=0.0,
                           help="keep the nodes up this many wall seconds after the end, so "
                           "that their 1 Hz diagnostics report the final counters")
-    p_replay.add_argument("--clock-period", type=float, default=1e-3,
-                          help="/clock granularity [s of bag time] (default 0.001)")
+    p_replay.add_argument("--clock-period", type=float, default=1e-2,
+                          help="/clock granularity [s of bag time] (default 0.01)")
     p_show = sub.add_parser("show", help="print the command line of every node")
     p_show.add_argument("graph")
     sub.add_parser("run", help="run <package> <executable> [args...] (as ros2 run)")

@@ -14,10 +14,10 @@ ROOT = Path(__file__).resolve().parents[3]
 BAG = ROOT / "bags" / "demo_slip.mcap"
 
 
-def short_bag(tmp_path: Path, seconds: float) -> Path:
-    """The first seconds of the demo trial's left-leg IMUs (a small, real 1 kHz input)."""
-    out = tmp_path / "short.mcap"
-    r = BagReader(BAG)
+def short_bag(tmp_path: Path, seconds: float, source: Path = BAG) -> Path:
+    """The first seconds of a trial's left-leg IMUs (default: the demo trial, 1 kHz)."""
+    out = tmp_path / f"short_{source.stem}.mcap"
+    r = BagReader(source)
     topics = [t.topic for t in r.topics() if t.topic.startswith("/left/imu/")]
     with BagWriter(out) as w:
         for m in r.messages(topics, end_ns=r.start_ns + int(seconds * 1e9)):
@@ -73,6 +73,15 @@ def test_every_sample_comes_out_once_and_timers_follow_the_bag(tmp_path, ros_env
     assert int(final["slip_detector: left"]["samples"]) == frames
     assert re.search(r"replayed 2\.\d+ s of bag", proc.stderr)
     assert f"/left/imu/heel  played {raw['/left/imu/heel']}" in proc.stdout
+
+
+def test_a_100_hz_bag_and_a_coarse_clock_play_through(tmp_path, ros_env):
+    # 10 ms between samples, more than a fast turn's 2 ms chunk: the turns must move on
+    bag = short_bag(tmp_path, 1.5, ROOT / "bags" / "normal_v1.2_100hz.mcap")
+    out = tmp_path / "out100.mcap"
+    run([graph(tmp_path), bag, "-o", out, "--clock-period", "0.05"], ros_env)
+    counts = {t.topic: int(t.count) for t in BagReader(out).topics()}
+    assert 145 <= counts["/left/imu/leg"] == counts["/left/slip_state"] <= 150
 
 
 def test_loop_moves_every_pass_forward_in_time(tmp_path, ros_env):
