@@ -141,11 +141,14 @@ def main() -> None:
     ap.add_argument("--graph", choices=("chain", "full"), default="chain",
                     help="chain: LegImu -> control -> rokad (default); full: pipeline_full.yaml "
                     "fed by slip_bag play --loop of a 1 kHz bag")
-    ap.add_argument("--front", choices=("dds", "composed"), default="dds",
+    ap.add_argument("--front", choices=("dds", "composed", "split"), default="dds",
                     help="with --graph full: dds = slip_bag play publishes the raw sensors to "
                     "the four ingest processes (default); composed = the four ingest nodes "
                     "and the bag player in one process (slip_pipeline replay --only, "
-                    "intra-process: the raw samples never cross DDS), the rest as launched")
+                    "intra-process: the raw samples never cross DDS), the rest as launched; "
+                    "split = two composed processes, each with its own player of the bag "
+                    "(started together): IMU ingest + slip detectors + balance_controller, "
+                    "and shoe ingest + contact estimators; the rokad pair as launched")
     ap.add_argument("--graph-file", default=None,
                     help="with --graph full: another graph file "
                     "(default config/pipeline_full.yaml)")
@@ -432,15 +435,22 @@ def full_graph_soak(args: argparse.Namespace) -> None:
     if args.nice:
         os.setpriority(os.PRIO_PROCESS, 0, args.nice)
     plog = (tmp / "pipeline.log").open("w")
-    composed = args.front == "composed"
-    ingest = [spec.label for spec in load_graph(graph).nodes
-              if spec.executable in ("imu_ingest", "shoe_ingest")]
-    exclude = ["--exclude", ",".join(ingest)] if composed else []
+    composed = args.front in ("composed", "split")
+    specs = load_graph(graph).nodes
+    ingest = [spec.label for spec in specs if spec.executable in ("imu_ingest", "shoe_ingest")]
+    # split: the control chain and the contact chain, each composed with a player
+    chain_a = [spec.label for spec in specs if spec.executable in (
+        "imu_ingest", "slip_detector", "balance_controller")]
+    chain_b = [spec.label for spec in specs if spec.executable in (
+        "shoe_ingest", "contact_estimator")]
+    in_replay = [*chain_a, *chain_b] if args.front == "split" else ingest
+    exclude = ["--exclude", ",".join(in_replay)] if composed else []
     pipe = subprocess.Popen(["slip_pipeline", "launch", str(graph), "--nice", str(args.nice),
                              *exclude], env=env, stdout=plog, stderr=subprocess.STDOUT,
                             start_new_session=True)
     # what the graph's first stage subscribes: the raw topics, or the ingest outputs
-    first = ([f"/{s}/{t}" for s in SIDES for t in ("imu/leg", "shoe/state")] if composed
+    first = ([] if args.front == "split" else
+             [f"/{s}/{t}" for s in SIDES for t in ("imu/leg", "shoe/state")] if composed
              else inputs)
     player_label = "replay (ingest + player)" if composed else "slip_bag play"
     ctx = Context()
@@ -555,6 +565,8 @@ def full_graph_soak(args: argparse.Namespace) -> None:
         pids["bench probe"] = os.getpid()
         if play is not None and play.poll() is None:
             pids[player_label] = play.pid
+        if play_b is not None and play_b.poll() is None:
+            pids["replay B (shoe + contact)"] = play_b.pid
         return ({k: rss_mib(p) for k, p in pids.items()}, {k: cpu_of(p) for k, p in pids.items()})
 
     def arm(timeout: float = 60.0) -> str:
@@ -576,6 +588,7 @@ def full_graph_soak(args: argparse.Namespace) -> None:
         return f"NOT armed: {answer}"
 
     play: subprocess.Popen[str] | None = None
+    play_b: subprocess.Popen[str] | None = None
     samples: list[tuple[float, dict[str, float], dict[str, float]]] = []
     loads: list[tuple[float, ...]] = []
     play_out = ""
@@ -594,10 +607,21 @@ def full_graph_soak(args: argparse.Namespace) -> None:
             if nice:
                 set_priority(os.getpid(), nice)
 
-        if composed:  # runs past the soak's end: stopped by SIGINT like slip_bag play
-            command = ["slip_pipeline", "replay", str(graph), str(bag), "--only", ",".join(ingest),
-                       "--rate", "1", "--loop", "--duration", f"{args.minutes * 60:g}",
-                       "--linger", "2.5", "--wait-for", "/clock=1",
+        replay = ["slip_pipeline", "replay", str(graph), str(bag), "--rate", "1", "--loop",
+                  "--duration", f"{args.minutes * 60:g}", "--linger", "2.5"]
+        if args.front == "split":
+            # both players start at the same wall time: the chains share the bag's time line
+            start_at = f"{time.time() + 20.0:.3f}"
+            player_label = "replay A (imu + detectors + balance)"
+            command = [*replay, "--only", ",".join(chain_a), "--start-at", start_at,
+                       "--wait-for", "/rokad/assist_command=1"]
+            play_b = subprocess.Popen(
+                [*replay, "--only", ",".join(chain_b), "--start-at", start_at, "--no-clock-out",
+                 *(f"--wait-for=/{s}/contact_patch=1" for s in SIDES)], env=env,
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                start_new_session=True, preexec_fn=niced)
+        elif composed:  # ends by itself after its --duration of bag time
+            command = [*replay, "--only", ",".join(ingest), "--wait-for", "/clock=1",
                        *(f"--wait-for={t}=1" for t in first)]
         else:
             command = ["slip_bag", "play", str(bag), "--loop", "--clock", "--topics", *inputs,
@@ -642,6 +666,9 @@ def full_graph_soak(args: argparse.Namespace) -> None:
         if composed:  # the replay ends by itself after its --duration of bag time
             if play.poll() is None:
                 play_out, _ = play.communicate(timeout=args.minutes * 60 + 300)
+            if play_b is not None:
+                out_b, _ = play_b.communicate(timeout=300)
+                play_out += "\n" + out_b
         else:
             os.killpg(play.pid, signal.SIGINT)
             play_out, _ = play.communicate(timeout=120)
@@ -661,8 +688,9 @@ def full_graph_soak(args: argparse.Namespace) -> None:
         clock_stop.set()
     finally:
         clock_stop.set()
-        if play is not None and play.poll() is None:
-            os.killpg(play.pid, signal.SIGKILL)
+        for p in (play, play_b):
+            if p is not None and p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
         os.killpg(pipe.pid, signal.SIGINT)
         try:
             pipe.wait(timeout=30)
@@ -680,14 +708,14 @@ def full_graph_soak(args: argparse.Namespace) -> None:
             played[parts[0]] = int(parts[1])  # slip_bag play: "  /topic  N"
         elif len(parts) == 3 and parts[0].startswith("/") and parts[1] == "played":
             played[parts[0]] = int(parts[2])  # slip_pipeline replay: "  /topic  played N"
-    summary = next((ln for ln in play_out.splitlines() if "published" in ln or "replayed" in ln),
-                   play_out[-300:])
+    summary = "; ".join(ln.strip() for ln in play_out.splitlines()
+                        if "published" in ln or "replayed" in ln) or play_out[-300:]
     bag_s = sum(played.values()) / per_bag_s
     print(f"== full-graph soak {t_cpu:.0f} s at 1x: {summary.strip()}; {bag_s:.0f} s of bag "
           f"played in {t_cpu:.0f} s wall ({bag_s / t_cpu:.2f}x: below 1 means the player fell "
           "behind, nothing is lost by that)")
     for line in play_out.splitlines():
-        if "timing" in line or "warning" in line:
+        if "timing" in line or "warning" in line or line.startswith("[slip_pipeline]"):
             print(f"  play: {line.strip()}")
     print(f"  {'stage':44s} {'count':>10s}")
     lost_total = 0

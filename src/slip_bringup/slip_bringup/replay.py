@@ -39,8 +39,6 @@ from slip_bringup.intra_process import IntraProcessBus
 
 #: set to print the CPU time of every subscriber callback after a replay
 TIMING_ENV = "SLIPGUARD_REPLAY_TIMING"
-#: executor events run between two turns of the player (fast replays)
-EVENTS_PER_TURN = 4
 #: time between the last message of a --loop pass and the first of the next [ns]
 LOOP_GAP_NS = 1_000_000
 
@@ -232,7 +230,8 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
            rate: float | None = None, loop: bool = False, duration: float | None = None,
            clock_period: float = 1e-2, chunk: float = 2e-3, tail: float = 0.5,
            wait_for: dict[str, int] | None = None, wait_timeout: float = 30.0,
-           arm: bool = False, linger: float = 0.0, executor_kind: str = "events",
+           arm: bool = False, linger: float = 0.0, clock_out: bool = True,
+           start_at: float | None = None, executor_kind: str = "events",
            log: Any = None) -> ReplayResult:
     """Replay ``bag`` through ``graph`` composed in this process; record to ``out``.
 
@@ -257,6 +256,10 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
             ROKAD that does not arm is logged and the replay goes on (it stays safe).
         linger: keep the nodes spinning this long after the end [s of wall time]: their
             1 Hz diagnostics then report the final counters.
+        clock_out: publish /clock over DDS too (False: for this process's nodes only, when
+            another replay of the same bag drives the graph's clock).
+        start_at: start playing at this UNIX time [s] (players of one bag in several
+            processes then share the bag's time line to within the scheduling jitter).
         executor_kind: make_executor's kind for the nodes' services and steady timers.
         log: a ``callable(str)`` for progress lines (None: quiet).
 
@@ -268,6 +271,7 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
     from rclpy.executors import ExternalShutdownException
     from rclpy.node import Node
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.task import Future
     from rosgraph_msgs.msg import Clock as ClockMsg
 
     from slip_bringup.node_utils import make_executor, profiled
@@ -305,9 +309,16 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
         # the player's /clock: composed like the nodes' publishers, so that nodes in other
         # processes (a partial composition) get it over DDS as well
         host = Node("slip_replay")
-        clock_pub = host.create_publisher(ClockMsg, "/clock", QoSProfile(
-            history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE))
-        bus.compose([*nodes, host], inputs=topics.items(), tap_all=out is not None)
+        clock_pub: Any
+        inputs: list[tuple[str, type]] = list(topics.items())
+        if clock_out:
+            clock_pub = host.create_publisher(ClockMsg, "/clock", QoSProfile(
+                history=HistoryPolicy.KEEP_LAST, depth=100,
+                reliability=ReliabilityPolicy.RELIABLE))
+        else:  # this process's nodes only (another player drives the graph's /clock)
+            clock_pub = _BusPublisher(bus, "/clock", ClockMsg)
+            inputs.append(("/clock", ClockMsg))
+        bus.compose([*nodes, host], inputs=inputs, tap_all=out is not None)
         if out is not None:
             out.parent.mkdir(parents=True, exist_ok=True)
             writer = BagWriter(out, metadata={"slip_pipeline_replay": {
@@ -322,8 +333,14 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
                          int(chunk * NS_PER_S), int(tail * NS_PER_S), rate, timers, loop,
                          None if duration is None else int(duration * NS_PER_S))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        # what other threads (CAN notifiers, the device loop) published, at least at 1 kHz
-        host.create_timer(1e-3, bus.drain, clock=steady)
+        done = Future()
+
+        def paced_turn() -> None:  # the player of a paced replay: a 1 ms steady timer
+            assert player is not None
+            player.step()  # drains the bus (what other threads handed over too)
+            if player.done and not done.done():
+                done.set_result(True)
+
         executor = make_executor(executor_kind)
         for n in [*nodes, host]:
             executor.add_node(n)
@@ -334,22 +351,28 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
             answer = _arm(host, executor, wait_timeout)
             if log:
                 log(f"ROKAD: {answer}")
+        if start_at is not None:  # several players of one bag start together
+            while time.time() < start_at and rclpy.ok():
+                executor.spin_once(min(0.05, max(0.0, start_at - time.time())))
         if log:
             log(f"replaying {bag.name} ({(reader.end_ns - reader.start_ns) / NS_PER_S:.2f} s, "
                 f"{len(topics)} topics) through {len(nodes) - 1} nodes in one process, "
                 + ("as fast as possible" if rate is None else f"at {rate:g}x")
                 + (f", looped for {duration:g} s" if loop else ""))
-        # The player runs in this loop, not in a timer: an always-due timer of the
-        # EventsExecutor starved the others (the driver's 100 Hz state timer ran at 3 Hz).
-        # Between two turns the executor runs what is ready (steady timers, services, the
-        # CAN side's hand-overs): up to EVENTS_PER_TURN events, waiting only when paced.
-        wait = 0.0 if rate is None else 5e-4
+        # Paced: the executor spins and the player is a 1 ms timer among the nodes' own
+        # events (their DDS inputs, steady timers, services), which the EventsExecutor runs
+        # as they come. Fast: the player runs in this loop, not in a timer (an always-due
+        # timer of the EventsExecutor starved the others: the driver's 100 Hz state timer
+        # ran at 3 Hz), with one executor event between turns (a spin_once costs ~90 us
+        # even when idle, and takes one event).
         with profiled(f"replay-{graph.name}"):
+            if rate is not None:  # made now: during the waits above it would have played
+                host.create_timer(1e-3, paced_turn, clock=steady)
+                while not player.done and rclpy.ok():
+                    executor.spin_until_future_complete(done, 0.1)
             while not player.done and rclpy.ok():
                 player.step()
-                executor.spin_once(wait)
-                for _ in range(EVENTS_PER_TURN - 1):
-                    executor.spin_once(0.0)
+                executor.spin_once(0.0)
             interrupted = not player.done
             # the nodes' 1 Hz diagnostics (steady clock) publish their final counters
             t_end = time.monotonic() + linger
@@ -380,6 +403,17 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
                         dict(bus.published), bus.delivered(),
                         dict(writer.counts) if writer is not None else {}, interrupted,
                         reader.damage, player.passes if player is not None else 0)
+
+
+class _BusPublisher:
+    """A publisher that only reaches this process's composed subscriptions."""
+
+    def __init__(self, bus: IntraProcessBus, topic: str, msg_type: type) -> None:
+        self.bus, self.topic, self.msg_type = bus, topic, msg_type
+
+    def publish(self, msg: Any) -> None:
+        """Deliver ``msg`` through the bus."""
+        self.bus.publish(self.topic, self.msg_type, msg)
 
 
 def _recorder(writer: BagWriter, skip: set[str], player: Any) -> Any:

@@ -303,8 +303,10 @@ def launch_single_process(graph: Graph, overrides: dict[str, Path],
             bus = IntraProcessBus()
             bus.compose(nodes)
             if bus.topics():
-                # what other threads (CAN notifiers, device loops) publish, every 2 ms
-                nodes[0].create_timer(2e-3, bus.drain,
+                # what other threads (CAN notifiers, device loops) publish, every 10 ms (an
+                # event every 2 ms cost the control process ~2 % of a core for nothing:
+                # its nodes publish from the executor thread, which drains at once)
+                nodes[0].create_timer(1e-2, bus.drain,
                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
                 composed = f", intra-process: {', '.join(sorted(bus.topics()))}"
         for node in nodes:
@@ -352,7 +354,8 @@ def cmd_replay(graph: Graph, overrides: dict[str, Path], ns: argparse.Namespace)
         wait_for = parse_wait_for(ns.wait_for) if ns.wait_for else None
         result = replay(graph, overrides, ns.bag, ns.out, rate=ns.rate, loop=ns.loop,
                         duration=ns.duration, clock_period=ns.clock_period,
-                        wait_for=wait_for, arm=ns.arm, linger=ns.linger, log=_log)
+                        wait_for=wait_for, arm=ns.arm, linger=ns.linger,
+                        clock_out=not ns.no_clock_out, start_at=ns.start_at, log=_log)
     except (ReplayError, ValueError) as err:
         raise PipelineError(str(err)) from err
     _log(f"replayed {result.bag_duration_s:.2f} s of bag"
@@ -432,6 +435,12 @@ def main(argv: list[str] | None = None) -> None:
     p_replay.add_argument("--linger", type=float, default=0.0,
                           help="keep the nodes up this many wall seconds after the end, so "
                           "that their 1 Hz diagnostics report the final counters")
+    p_replay.add_argument("--no-clock-out", action="store_true",
+                          help="/clock for this process's nodes only, not over DDS (another "
+                          "replay of the same bag drives the graph's clock)")
+    p_replay.add_argument("--start-at", type=float, default=None, metavar="UNIX_S",
+                          help="start playing at this UNIX time (players of one bag in several "
+                          "processes start together)")
     p_replay.add_argument("--clock-period", type=float, default=1e-2,
                           help="/clock granularity [s of bag time] (default 0.01)")
     p_show = sub.add_parser("show", help="print the command line of every node")
