@@ -1,6 +1,6 @@
 """balance_controller: capture-point hybrid balance recovery and ROKAD knee assist (seed ch. 6).
 
-Subscribes (both legs, reliable, to lose nothing on replay; depth 1000 for SlipState, 200
+Subscribes (both legs, reliable, to lose nothing on replay; depth 1000 for SlipState, 400
 for ContactPatch, 100 for GaitEvent: a backlog the producers catch up on is not dropped):
     /left/slip_state, /right/slip_state        slip_msgs/SlipState (EKF q1, q2, x_s, xdot_s, v_hip)
     /left/gait_event, /right/gait_event        slip_msgs/GaitEvent (heel strike, toe-off)
@@ -62,9 +62,9 @@ STATE_QOS = QoSProfile(
 SLIP_STATE_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000
 )
-#: ContactPatch: 1 s at 200 Hz, for the same reason
+#: ContactPatch: 2 s at 200 Hz, for the same reason (as deep as contact_estimator's writer)
 CONTACT_QOS = QoSProfile(
-    reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=200
+    reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=400
 )
 SIDES = ("left", "right")
 

@@ -6,7 +6,7 @@ Subscribes (relative names):
     shoe/state            slip_msgs/SmartShoe, reliable, depth 100 (from shoe_ingest), read
                           as CDR bytes (slip_bringup.core.shoe_cdr; malformed: dropped, counted)
 Publishes:
-    contact_patch         slip_msgs/ContactPatch, reliable, depth 100, one per SmartShoe
+    contact_patch         slip_msgs/ContactPatch, reliable, depth 400, one per SmartShoe
     contact_patch/image   sensor_msgs/Image rgb8, reliable, depth 10: normal pressure (left
                           panel) and stick (green) / slip (red) map (right), toe up; shown by
                           Foxglove's Image panel and RViz's Image display; on a patch solve,
@@ -78,6 +78,11 @@ from shoe_contact.core.image import render_patch
 from shoe_contact.core.normal_load import Wrench, resultant_forces
 from slip_msgs.msg import ContactPatch, SmartShoe
 
+#: ContactPatch: reliable, 2 s at 200 Hz: a reliable keep-last writer overwrites samples a
+#: reader has not acknowledged yet, and 100 (0.5 s) lost 77 of 120001 per shoe in a 10-minute
+#: 1 kHz soak when the balance controller's process was scheduled late
+PATCH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=400,
+                       reliability=ReliabilityPolicy.RELIABLE)
 IMAGE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                        reliability=ReliabilityPolicy.RELIABLE)
 
@@ -378,7 +383,7 @@ class ContactEstimatorNode(Node):
             self.get_logger().error(self._geometry_error)
         self._cfg = cfg
         self.add_on_set_parameters_callback(self._on_set)
-        self._pub = self.create_publisher(ContactPatch, "contact_patch", STATE_QOS)
+        self._pub = self.create_publisher(ContactPatch, "contact_patch", PATCH_QOS)
         self._img_pub = self.create_publisher(Image, "contact_patch/image", IMAGE_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._sub = self.create_subscription(SmartShoe, "shoe/state", self._on_state, STATE_QOS,
