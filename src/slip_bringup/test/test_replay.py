@@ -11,11 +11,12 @@ from slip_bringup.bag_io import BagReader, BagWriter
 pytestmark = pytest.mark.ros
 
 ROOT = Path(__file__).resolve().parents[3]
-BAG = ROOT / "bags" / "demo_slip.mcap"
+#: a committed 1 kHz trial (bags/demo_slip.mcap is only made by make demo)
+BAG = ROOT / "bags" / "slip_mu0.05_recovered_right_1khz.mcap"
 
 
 def short_bag(tmp_path: Path, seconds: float, source: Path = BAG) -> Path:
-    """The first seconds of a trial's left-leg IMUs (default: the demo trial, 1 kHz)."""
+    """The first seconds of a trial's left-leg IMUs (default: a 1 kHz benchmark trial)."""
     out = tmp_path / f"short_{source.stem}.mcap"
     r = BagReader(source)
     topics = [t.topic for t in r.topics() if t.topic.startswith("/left/imu/")]
