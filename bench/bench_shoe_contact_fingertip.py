@@ -197,6 +197,19 @@ def _readings(duration: float) -> None:
             print("    " + line)
 
 
+def ring_onsets(run, setup: FingertipSetup) -> tuple[dict[str, float], float]:  # type: ignore[no-untyped-def]
+    """When half of each ring of the patch has slipped (Fig. 3.6), and the whole patch [s]."""
+    r = np.hypot(run.x, run.y) / setup.contact_radius
+    onset = {}
+    for name, mask in (("outer", r > 0.7), ("middle", (r >= 0.4) & (r <= 0.7)),
+                       ("inner", r < 0.4)):
+        hit = np.flatnonzero(run.slid_maps[:, mask].mean(axis=1) >= 0.5)
+        onset[name] = float(run.profile_t[hit[0]]) if hit.size else float("nan")
+    whole = np.flatnonzero(run.slid_maps.mean(axis=1) >= 0.999)
+    t_whole = float(run.profile_t[whole[0]]) if whole.size else float("nan")
+    return onset, t_whole
+
+
 def _summary(run, setup: FingertipSetup) -> list[str]:  # type: ignore[no-untyped-def]
     """Cycles (transient = first 3, steady = last 3), ring order, profile shapes."""
     out = []
@@ -213,14 +226,7 @@ def _summary(run, setup: FingertipSetup) -> list[str]:  # type: ignore[no-untype
     else:
         out.append(f"no stick-slip: friction levels off at {run.friction[-50:].mean():.1f} N "
                    f"(peak {run.friction.max():.1f} N)")
-    r = np.hypot(run.x, run.y) / setup.contact_radius
-    onset = {}
-    for name, mask in (("outer", r > 0.7), ("middle", (r >= 0.4) & (r <= 0.7)),
-                       ("inner", r < 0.4)):
-        hit = np.flatnonzero(run.slid_maps[:, mask].mean(axis=1) >= 0.5)
-        onset[name] = float(run.profile_t[hit[0]]) if hit.size else float("nan")
-    whole = np.flatnonzero(run.slid_maps.mean(axis=1) >= 0.999)
-    t_whole = float(run.profile_t[whole[0]]) if whole.size else float("nan")
+    onset, t_whole = ring_onsets(run, setup)
     before = [is_double_peak(run.profile_x, p) for p, t in zip(run.profiles, run.profile_t,
                                                                 strict=True)
               if 0.2 < t < (t_whole if np.isfinite(t_whole) else np.inf)]

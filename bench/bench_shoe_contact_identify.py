@@ -49,6 +49,7 @@ import math
 import time
 
 import numpy as np
+from bench_shoe_contact_fingertip import ring_onsets  # Fig. 3.6 read-out, shared
 from scipy.optimize import minimize
 from shoe_contact.core.fingertip import (
     FingertipSetup,
@@ -170,14 +171,7 @@ def checks(setup: FingertipSetup, duration: float) -> None:
                   f"{run.friction[late].mean():.1f} N (mu_C F_z "
                   f"{setup.mu_c * setup.normal_force:.1f}, mu_S F_z "
                   f"{setup.mu_s * setup.normal_force:.1f} N)")
-    r = np.hypot(run.x, run.y) / setup.contact_radius
-    onset = {}
-    for name, mask in (("outer", r > 0.7), ("middle", (r >= 0.4) & (r <= 0.7)),
-                       ("inner", r < 0.4)):
-        hit = np.flatnonzero(run.slid_maps[:, mask].mean(axis=1) >= 0.5)
-        onset[name] = float(run.profile_t[hit[0]]) if hit.size else float("nan")
-    whole = np.flatnonzero(run.slid_maps.mean(axis=1) >= 0.999)
-    t_whole = float(run.profile_t[whole[0]]) if whole.size else float("nan")
+    onset, t_whole = ring_onsets(run, setup)
     before = [is_double_peak(run.profile_x, p) for p, t in
               zip(run.profiles, run.profile_t, strict=True) if 0.2 < t < t_whole]
     after = [is_double_peak(run.profile_x, p) for p, t in
