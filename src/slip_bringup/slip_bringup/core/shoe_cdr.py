@@ -59,6 +59,27 @@ def read_wrench_stamped(data: bytes) -> tuple[int, tuple[float, float, float, fl
 FloatArray32 = NDArray[np.float32]
 
 
+def _pressure_sequences(body: memoryview, o: int, what: str,
+                        size: int) -> tuple[list[FloatArray32], int]:
+    """The four float32 sequences (pressure, cell_x, cell_y, cell_area) from offset ``o``.
+
+    Returns read-only views of ``body`` and the offset after the last one.
+
+    Raises:
+        ShoeCdrError: a sequence runs past the end of the message.
+        struct.error: a length prefix runs past the end.
+    """
+    arrays = []
+    for _ in range(4):
+        (n,) = _U32.unpack_from(body, o)
+        o += 4
+        if o + 4 * n > len(body):
+            raise ShoeCdrError(f"slip_msgs/{what} of {size} bytes is truncated")
+        arrays.append(np.frombuffer(body, dtype="<f4", count=n, offset=o))
+        o += 4 * n
+    return arrays, o
+
+
 def read_pressure_array(data: bytes) -> tuple[int, tuple[FloatArray32, FloatArray32,
                                                         FloatArray32, FloatArray32], bytes]:
     """Stamp [ns], (pressure, cell_x, cell_y, cell_area) and the arrays' CDR bytes.
@@ -73,15 +94,8 @@ def read_pressure_array(data: bytes) -> tuple[int, tuple[FloatArray32, FloatArra
     try:
         sec, nsec = _STAMP.unpack_from(body, 0)
         (flen,) = _U32.unpack_from(body, 8)
-        start = o = _align(12 + flen, 4)
-        arrays = []
-        for _ in range(4):
-            (n,) = _U32.unpack_from(body, o)
-            o += 4
-            if o + 4 * n > len(body):
-                raise ShoeCdrError(f"slip_msgs/PressureArray of {len(data)} bytes is truncated")
-            arrays.append(np.frombuffer(body, dtype="<f4", count=n, offset=o))
-            o += 4 * n
+        start = _align(12 + flen, 4)
+        arrays, o = _pressure_sequences(body, start, "PressureArray", len(data))
     except struct.error as err:
         raise ShoeCdrError(f"slip_msgs/PressureArray of {len(data)} bytes: {err}") from err
     p, x, y, a = arrays
@@ -150,15 +164,7 @@ def read_smart_shoe(data: bytes) -> tuple[int, int, tuple[float, ...], tuple[flo
         o = _align(o, 8)
         heel = _WRENCH.unpack_from(body, o)
         fore = _WRENCH.unpack_from(body, o + 48)
-        o += 96
-        arrays = []
-        for _ in range(4):
-            (n,) = _U32.unpack_from(body, o)
-            o += 4
-            if o + 4 * n > len(body):
-                raise ShoeCdrError(f"slip_msgs/SmartShoe of {len(data)} bytes is truncated")
-            arrays.append(np.frombuffer(body, dtype="<f4", count=n, offset=o))
-            o += 4 * n
+        arrays, o = _pressure_sequences(body, o + 96, "SmartShoe", len(data))
         (max_skew,) = struct.unpack_from("<d", body, _align(o, 8))
     except struct.error as err:
         raise ShoeCdrError(f"slip_msgs/SmartShoe of {len(data)} bytes: {err}") from err
