@@ -35,6 +35,7 @@ from slip_bringup.bag_io import BagReader, BagWriter, message_class, message_typ
 from slip_bringup.core.bag_errors import BagError
 from slip_bringup.core.graph import Graph
 from slip_bringup.core.playback import NS_PER_S, loop_pass_ns, shift_header_stamp
+from slip_bringup.core.stop_flag import StopFlag
 from slip_bringup.intra_process import IntraProcessBus
 
 #: set to print the CPU time of every subscriber callback after a replay
@@ -271,6 +272,7 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
     from rclpy.executors import ExternalShutdownException
     from rclpy.node import Node
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
     from rclpy.task import Future
     from rosgraph_msgs.msg import Clock as ClockMsg
 
@@ -284,7 +286,11 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
     except (BagError, OSError) as err:
         raise ReplayError(f"cannot read {bag}: {err}") from err
     bag_types = {t.topic: t.type_name for t in reader.topics()}
-    rclpy.init(args=["--ros-args"])
+    # SIGINT/SIGTERM set a flag that the loops below poll between turns: an interrupt
+    # then never falls between an input being recorded and the outputs it causes
+    rclpy.init(args=["--ros-args"], signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopFlag()
+    stop.install(escalate=True)
     nodes: list[Any] = []
     writer: BagWriter | None = None
     t_wall0, t_cpu0 = time.monotonic(), time.process_time()
@@ -337,8 +343,9 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
 
         def paced_turn() -> None:  # the player of a paced replay: a 1 ms steady timer
             assert player is not None
-            player.step()  # drains the bus (what other threads handed over too)
-            if player.done and not done.done():
+            if not stop.requested:
+                player.step()  # drains the bus (what other threads handed over too)
+            if (player.done or stop.requested) and not done.done():
                 done.set_result(True)
 
         executor = make_executor(executor_kind)
@@ -346,13 +353,13 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
             executor.add_node(n)
         nodes.append(host)
         if wait_for:
-            _wait_for_subscribers(nodes, wait_for, wait_timeout, executor)
+            _wait_for_subscribers(nodes, wait_for, wait_timeout, executor, stop)
         if arm:
-            answer = _arm(host, executor, wait_timeout)
+            answer = _arm(host, executor, wait_timeout, stop)
             if log:
                 log(f"ROKAD: {answer}")
         if start_at is not None:  # several players of one bag start together
-            while time.time() < start_at and rclpy.ok():
+            while time.time() < start_at and not stop.requested:
                 executor.spin_once(min(0.05, max(0.0, start_at - time.time())))
         if log:
             log(f"replaying {bag.name} ({(reader.end_ns - reader.start_ns) / NS_PER_S:.2f} s, "
@@ -368,15 +375,15 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
         with profiled(f"replay-{graph.name}"):
             if rate is not None:  # made now: during the waits above it would have played
                 host.create_timer(1e-3, paced_turn, clock=steady)
-                while not player.done and rclpy.ok():
+                while not player.done and not stop.requested:
                     executor.spin_until_future_complete(done, 0.1)
-            while not player.done and rclpy.ok():
+            while not player.done and not stop.requested:
                 player.step()
                 executor.spin_once(0.0)
             interrupted = not player.done
             # the nodes' 1 Hz diagnostics (steady clock) publish their final counters
             t_end = time.monotonic() + linger
-            while time.monotonic() < t_end and rclpy.ok():
+            while time.monotonic() < t_end and not stop.requested:
                 executor.spin_once(0.05)
                 bus.drain()
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -431,7 +438,7 @@ def _recorder(writer: BagWriter, skip: set[str], player: Any) -> Any:
     return record
 
 
-def _arm(host: Any, executor: Any, timeout: float) -> str:
+def _arm(host: Any, executor: Any, timeout: float, stop: StopFlag) -> str:
     """Call /rokad/arm until it succeeds (the device link needs a few status frames)."""
     from slip_msgs.srv import RokadRequest
 
@@ -439,11 +446,11 @@ def _arm(host: Any, executor: Any, timeout: float) -> str:
     answer = "no answer from /rokad/arm"
     end = time.monotonic() + timeout
     try:
-        while time.monotonic() < end:
+        while time.monotonic() < end and not stop.requested:
             if client.service_is_ready():
                 future = client.call_async(RokadRequest.Request(reason="slip_pipeline replay"))
                 t_end = time.monotonic() + 5.0
-                while not future.done() and time.monotonic() < t_end:
+                while not future.done() and time.monotonic() < t_end and not stop.requested:
                     executor.spin_once(0.05)
                 result = future.result() if future.done() else None
                 if result is not None:
@@ -451,7 +458,7 @@ def _arm(host: Any, executor: Any, timeout: float) -> str:
                     if result.success:
                         return f"armed ({answer})"
             t_wait = time.monotonic() + 0.2
-            while time.monotonic() < t_wait:
+            while time.monotonic() < t_wait and not stop.requested:
                 executor.spin_once(0.05)
     finally:
         host.destroy_client(client)
@@ -459,7 +466,7 @@ def _arm(host: Any, executor: Any, timeout: float) -> str:
 
 
 def _wait_for_subscribers(nodes: list[Any], need: dict[str, int], timeout: float,
-                          executor: Any) -> None:
+                          executor: Any, stop: StopFlag) -> None:
     """Spin until the nodes' publishers of ``need`` have that many DDS subscribers.
 
     The composed subscriptions left DDS, so what is counted is outside this process.
@@ -475,7 +482,7 @@ def _wait_for_subscribers(nodes: list[Any], need: dict[str, int], timeout: float
     while True:
         counts = {t: max(p.get_subscription_count() for p in pubs[t]) for t in need}
         missing = {t: f"{counts[t]}/{n}" for t, n in need.items() if counts[t] < n}
-        if not missing:
+        if not missing or stop.requested:
             return
         if time.monotonic() > deadline:
             raise ReplayError("subscribers did not match within "

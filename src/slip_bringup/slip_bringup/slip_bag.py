@@ -50,13 +50,11 @@ import argparse
 import collections
 import contextlib
 import re
-import signal
 import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
 from slip_bringup.bag_io import BagReader, BagWriter, message_class
@@ -77,28 +75,13 @@ from slip_bringup.core.playback import (
     wanted_subscribers,
 )
 from slip_bringup.core.qos import QosProfile
+from slip_bringup.core.stop_flag import StopFlag
 
 PLAY_DEPTH = 1000
 
 
 def _log(msg: str) -> None:
     print(f"[slip_bag] {msg}", file=sys.stderr, flush=True)
-
-
-class _StopFlag:
-    """Set by SIGINT/SIGTERM; the main loops poll it."""
-
-    def __init__(self) -> None:
-        self.event = threading.Event()
-        self.signal_name = ""
-
-    def install(self) -> None:
-        def handler(signum: int, _frame: FrameType | None) -> None:
-            self.signal_name = signal.Signals(signum).name
-            self.event.set()
-
-        signal.signal(signal.SIGINT, handler)
-        signal.signal(signal.SIGTERM, handler)
 
 
 _FASTDDS_WRITER_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
@@ -340,7 +323,7 @@ def cmd_record(args: argparse.Namespace, ros_args: list[str]) -> int:
         _log(f"error: {out} exists (use --overwrite)")
         return 2
     exclude = re.compile(args.exclude) if args.exclude else None
-    stop = _StopFlag()
+    stop = StopFlag()
     stop.install()
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 
@@ -619,7 +602,7 @@ def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
         _log("error: nothing to play")
         return 2
 
-    stop = _StopFlag()
+    stop = StopFlag()
     stop.install()
     import rclpy
     from rclpy.duration import Duration
