@@ -54,7 +54,7 @@ from scipy.signal import find_peaks
 from shoe_contact.core.errors import ModelParameterError
 from shoe_contact.core.geometry import BeamGrid, FloatArray, spring_stiffness
 from shoe_contact.core.lugre import LugreNetwork, LugreParams
-from shoe_contact.core.lugre_verlet import VerletLugreNetwork
+from shoe_contact.core.lugre_verlet import RunningIn, VerletLugreNetwork
 
 #: Fig. 3.4 fit, f(x, y) = p0 + p2 (x^2 + y^2) + p4 (x^4 + y^4) + p22 x^2 y^2, x, y in mm
 LOAD_POLY = {"p0": 0.8680, "p2": -0.0198, "p22": 2.2498e-4, "p4": 1.1251e-4}
@@ -92,6 +92,10 @@ class FingertipSetup:
     #: [N s/m] lumped σ1 of Table 3.2; None = 2 sqrt(σ0 m) with the beam tip mass m = ρ a^2 h
     #: per beam (the literal reading). ``identified()`` sets 2 sqrt(σ0 M) of a lumped mass M.
     sigma1_total: float | None = None
+    #: μ_S, μ_C rising with each beam's sliding distance towards ``mu_s``, ``mu_c`` (seed ch.
+    #: 3.4.2, last paragraph; ``lugre_verlet.RunningIn``); None: constant (the seed's model).
+    #: Verlet scheme only.
+    running_in: RunningIn | None = None
 
     def grid(self) -> BeamGrid:
         """Beams of the circular patch."""
@@ -131,14 +135,16 @@ class FingertipSetup:
         """The network of ``scheme`` at rest and the beam centres x, y."""
         net, x, y = self.build()
         if self.scheme == "exponential":
-            if self.sigma1_decay_velocity is not None:
-                raise ModelParameterError("sigma1_decay_velocity needs scheme 'verlet'")
+            if self.sigma1_decay_velocity is not None or self.running_in is not None:
+                raise ModelParameterError(
+                    "sigma1_decay_velocity and running_in need scheme 'verlet'")
             return net, x, y
         if self.scheme != "verlet":
             raise ModelParameterError(
                 f"scheme must be 'verlet' or 'exponential', got {self.scheme!r}")
         return (VerletLugreNetwork(net.K, net.p, net.f_z, step_factor=self.step_factor,
-                                   sigma1_decay_velocity=self.sigma1_decay_velocity), x, y)
+                                   sigma1_decay_velocity=self.sigma1_decay_velocity,
+                                   running_in=self.running_in), x, y)
 
 
 @dataclass
@@ -164,6 +170,11 @@ class FingertipRun:
     extra: dict[str, float] = field(default_factory=dict)
     #: [m/s] patch-mean tip velocity along x over every ``sample`` interval
     tip_velocity: FloatArray = field(default_factory=lambda: np.zeros(0))
+    #: load-weighted patch mean of μ_S and μ_C at every sample (constant without running-in)
+    static_level: FloatArray = field(default_factory=lambda: np.zeros(0))
+    kinetic_level: FloatArray = field(default_factory=lambda: np.zeros(0))
+    #: [m] patch mean sliding distance d_i at every sample (0 without running-in)
+    sliding_distance: FloatArray = field(default_factory=lambda: np.zeros(0))
 
 
 def run_fingertip(
@@ -186,6 +197,14 @@ def run_fingertip(
     disp = np.zeros(n)
     sf = np.zeros(n)
     tip_v = np.zeros(n)
+    mu_s_lvl = np.zeros(n)
+    mu_c_lvl = np.zeros(n)
+    dist = np.zeros(n)
+    w_load = net.f_z / float(net.f_z.sum())
+    track = isinstance(net, VerletLugreNetwork) and net.running_in is not None
+    if not track:
+        mu_s_lvl[:] = setup.mu_s
+        mu_c_lvl[:] = setup.mu_c
     prof_t: list[float] = []
     profs: list[FloatArray] = []
     maps: list[FloatArray] = []
@@ -204,6 +223,11 @@ def run_fingertip(
         fr[k] = float(net.take_impulse()[:, 0].sum()) / (net.time - t_start)
         disp[k] = net.s[0]
         sf[k] = float(np.mean(slip))
+        if track and isinstance(net, VerletLugreNetwork):
+            mus, muc = net.coefficients()
+            mu_s_lvl[k] = float(w_load @ mus)
+            mu_c_lvl[k] = float(w_load @ muc)
+            dist[k] = float(net.distance.mean())
         if k % every == 0:
             prof_t.append(net.time)
             profs.append(net.friction[centre, 0][order].copy())
@@ -212,7 +236,8 @@ def run_fingertip(
     cpu = _time.process_time() - t0
     return FingertipRun(t, fr, disp, sf, x, y, net.f_z.copy(), np.array(prof_t),
                         np.array(profs), x[centre][order], np.array(maps), np.array(slid),
-                        steps, cpu, tip_velocity=tip_v)
+                        steps, cpu, tip_velocity=tip_v, static_level=mu_s_lvl,
+                        kinetic_level=mu_c_lvl, sliding_distance=dist)
 
 
 @dataclass(frozen=True)
@@ -243,3 +268,28 @@ def is_double_peak(profile_x: FloatArray, profile: FloatArray) -> bool:
     left = float(profile[:centre].max()) if centre > 0 else -np.inf
     right = float(profile[centre + 1:].max()) if centre + 1 < profile.size else -np.inf
     return bool(min(left, right) > profile[centre] * 1.02)
+
+
+#: running-in profile (issue 5 session 5, ``bench/bench_shoe_contact_running_in.py``)
+RUNNING_IN_RATIO = 0.6  # λ0: μ_S0 = λ0 μ_S, μ_C0 = λ0 μ_C
+RUNNING_IN_DISTANCE = 4.0e-3  # [m] d_c
+RUNNING_IN_YOUNGS_MODULUS = 4.39e5  # [Pa]
+RUNNING_IN_SIGMA1_TOTAL = 557.0  # [N s/m] 2 sqrt(σ0 M), M = 78 g: the hollow specimen
+RUNNING_IN_STEP_FACTOR = 0.047
+
+
+def running_in_setup() -> FingertipSetup:
+    """The fingertip with running-in friction identified against both Fig. 3.5(c) cycles.
+
+    Table 3.1/3.2 as read (module docstring) except the two open values and the option:
+    σ1 = 2 sqrt(σ0 M) with M the hollow specimen cap (session 4), E identified, and μ_S, μ_C
+    rising with each beam's sliding distance from λ0 of their Table 3.1 values (``RunningIn``).
+    Its cycles need the small step (``RUNNING_IN_STEP_FACTOR``); docs/shoe_contact.md,
+    "Session 5".
+    """
+    base = FingertipSetup()
+    return FingertipSetup(
+        youngs_modulus=RUNNING_IN_YOUNGS_MODULUS, sigma1_total=RUNNING_IN_SIGMA1_TOTAL,
+        step_factor=RUNNING_IN_STEP_FACTOR,
+        running_in=RunningIn(RUNNING_IN_RATIO * base.mu_s, RUNNING_IN_RATIO * base.mu_c,
+                             RUNNING_IN_DISTANCE))

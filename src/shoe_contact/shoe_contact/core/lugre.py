@@ -110,10 +110,13 @@ def stribeck(speed: FloatArray, p: LugreParams) -> FloatArray:
 
 
 def classify_stick_slip(
-    friction: FloatArray, friction_prev: FloatArray, f_z: FloatArray, mu_c: float,
-    rel_tol: float = 1e-6,
+    friction: FloatArray, friction_prev: FloatArray, f_z: FloatArray,
+    mu_c: float | FloatArray, rel_tol: float = 1e-6,
 ) -> BoolArray:
-    """Remark 3.1: True where a beam slips (|f| >= μ_C f_z and |f| no longer growing)."""
+    """Remark 3.1: True where a beam slips (|f| >= μ_C f_z and |f| no longer growing).
+
+    ``mu_c`` is one coefficient or one per beam (running-in, ``lugre_verlet.RunningIn``).
+    """
     mag = np.linalg.norm(friction, axis=1)
     prev = np.linalg.norm(friction_prev, axis=1)
     kinetic = mag >= mu_c * f_z

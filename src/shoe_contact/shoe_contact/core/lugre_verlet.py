@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, TypeVar, cast
 
 import numba
@@ -247,11 +248,151 @@ def _advance_kernel(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
             impulse[1, b] += hh * (kz * z[1, b] + kv * vy)
 
 
-def _rate_and_damping(v: FloatArray, f_z: FloatArray, p: LugreParams,
-                      v_d: float) -> tuple[FloatArray, FloatArray]:
-    """Per-beam bristle rate c = σ0 |v| / (g f_z) and σ1(|v|) (numpy)."""
+
+@_njit
+def _advance_kernel_running_in(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
+                                s_dot: FloatArray, h: float, steps: int, ei: IntArray,
+                                ej: IntArray, ec: FloatArray, rd: FloatArray, f_z: FloatArray,
+                                params: FloatArray,
+                                impulse: FloatArray, dist: FloatArray,
+                                run_in: FloatArray) -> None:
+    """:func:`_advance_kernel` with running-in friction (:class:`RunningIn`), in place.
+
+    Same arguments plus ``dist`` (N,), the sliding distances d_i = ∫|v_i| dt (advanced by
+    h |v*| at the mid-step speed), and ``run_in`` = [μ_S0, μ_C0, 1/d_c]; params[5:7] are
+    μ_S∞, μ_C∞. μ_S(d_i), μ_C(d_i) are frozen over a step at the start-of-step distance.
+    A separate kernel, not a branch of :func:`_advance_kernel`: a run-time branch in the
+    per-beam loop stopped its vectorisation (4.5x slower with the option off).
+    """
+    m, k_b, s0, s1, s2, mu_s, mu_c, v_s, _alpha, v_d = (
+        params[0], params[1], params[2], params[3], params[4], params[5], params[6],
+        params[7], params[8], params[9])
+    mu_s0, mu_c0, inv_dc = run_in[0], run_in[1], run_in[2]
+    n = f_z.shape[0]
+    h2m = 0.5 * h / m
+    hh = 0.5 * h
+    inv_vs2 = 1.0 / (v_s * v_s)
+    inv_vd2 = 1.0 / (v_d * v_d) if v_d > 0.0 else 0.0  # 0: e^0 = 1, constant σ1
+    s0_fz = np.empty(n)
+    for b in range(n):
+        s0_fz[b] = s0 / f_z[b]
+    fs = np.empty((2, n))
+    c_mid = np.empty(n)
+    s1_mid = np.empty(n)
+    _spring_force(u, s[0], s[1], k_b, ei, ej, ec, rd, fs)
+    for _ in range(steps):
+        for b in range(n):
+            # (running-in) μ_S(d), μ_C(d) frozen over the step at the start-of-step distance
+            w = _exp_neg(dist[b] * inv_dc)
+            muc = mu_c - (mu_c - mu_c0) * w
+            dmub = (mu_s - (mu_s - mu_s0) * w) - muc
+            vx = v[0, b]
+            vy = v[1, b]
+            q = vx * vx + vy * vy
+            x = q * inv_vs2
+            c = s0_fz[b] * math.sqrt(q) / (muc + dmub * _exp_neg(x))
+            s1b = s1 * _exp_neg(q * inv_vd2)
+            kz = s0 - s1b * c
+            kv = s1b + s2
+            fx = kz * z[0, b] + kv * vx
+            fy = kz * z[1, b] + kv * vy
+            impulse[0, b] += hh * fx
+            impulse[1, b] += hh * fy
+            vx += h2m * (fs[0, b] - fx)
+            vy += h2m * (fs[1, b] - fy)
+            v[0, b] = vx
+            v[1, b] = vy
+            q = vx * vx + vy * vy
+            x = q * inv_vs2
+            c = s0_fz[b] * math.sqrt(q) / (muc + dmub * _exp_neg(x))
+            dist[b] += h * math.sqrt(q)
+            ch = c * h
+            a = _exp_neg(ch)
+            # (1 - e^-ch) / c, by its series where the quotient would cancel
+            phi = h * (1.0 - 0.5 * ch + ch * ch * (1.0 / 6.0)) if ch < 1e-3 else (
+                (1.0 - a) / max(c, 1e-300))
+            c_mid[b] = c
+            s1_mid[b] = s1 * _exp_neg(q * inv_vd2)
+            u[0, b] += h * vx
+            u[1, b] += h * vy
+            z[0, b] = a * z[0, b] + phi * vx
+            z[1, b] = a * z[1, b] + phi * vy
+        s[0] += h * s_dot[0]
+        s[1] += h * s_dot[1]
+        _spring_force(u, s[0], s[1], k_b, ei, ej, ec, rd, fs)
+        for b in range(n):
+            s1b = s1_mid[b]
+            kz = s0 - s1b * c_mid[b]
+            kv = s1b + s2
+            vx = (v[0, b] + h2m * (fs[0, b] - kz * z[0, b])) / (1.0 + h2m * kv)
+            vy = (v[1, b] + h2m * (fs[1, b] - kz * z[1, b])) / (1.0 + h2m * kv)
+            v[0, b] = vx
+            v[1, b] = vy
+            impulse[0, b] += hh * (kz * z[0, b] + kv * vx)
+            impulse[1, b] += hh * (kz * z[1, b] + kv * vy)
+
+
+@dataclass(frozen=True)
+class RunningIn:
+    """Friction coefficients that rise (or fall) with the sliding distance: running-in.
+
+    Seed ch. 3.4.2 (last two paragraphs): the measured stick-slip amplitude grows from 6.5 N
+    at ~5 s to 8 N at ~17 s and the mean friction rises slowly, which the seed's model with
+    constant coefficients "cannot capture"; the seed proposes sliding-distance dependent
+    Stribeck parameters. Here every beam i carries its sliding distance
+    d_i = ∫ |u̇_i| dt (the LuGre relative tip speed of (3.7a)) and
+
+        μ_k(d_i) = μ_k∞ - (μ_k∞ - μ_k0) e^{-d_i / d_c},  k = S, C,
+
+    with μ_S∞, μ_C∞ the network's ``LugreParams.mu_s``, ``mu_c`` (Table 3.1) and the Stribeck
+    curve (3.8) g = μ_C(d) + (μ_S(d) - μ_C(d)) e^{-(v / v_s)^α}. The exponential approach to
+    a steady friction over a characteristic sliding distance is the usual running-in curve
+    (Blau, "On the nature of running-in", Tribol. Int. 38 (2005) 1007-1012). Both
+    coefficients share the weight e^{-d/d_c}, so μ_C(d) <= μ_S(d) for every d. With
+    ``RunningIn.proportional`` both start at the same fraction λ0 of their final value: the
+    friction of an adhesive rubber contact is proportional to its real contact area, which
+    grows while the surface runs in (the static and kinetic levels scale together).
+    """
+
+    mu_s0: float  # μ_S at d = 0
+    mu_c0: float  # μ_C at d = 0
+    distance: float  # [m] d_c, the sliding distance over which 63 % of the change is done
+
+    @classmethod
+    def proportional(cls, params: LugreParams, ratio: float, distance: float) -> RunningIn:
+        """μ_S0 = λ0 μ_S∞ and μ_C0 = λ0 μ_C∞ (``ratio`` = λ0)."""
+        return cls(ratio * params.mu_s, ratio * params.mu_c, distance)
+
+    def validate(self) -> str | None:
+        """Return an error message, or None when valid."""
+        vals = (self.mu_s0, self.mu_c0, self.distance)
+        if not all(np.isfinite(x) and x > 0.0 for x in vals):
+            return f"running-in mu_s0, mu_c0 and distance must be > 0, got {vals}"
+        if self.mu_c0 > self.mu_s0:
+            return f"running-in needs mu_c0 <= mu_s0, got {self.mu_c0} > {self.mu_s0}"
+        return None
+
+    def coefficients(self, distance: FloatArray,
+                     params: LugreParams) -> tuple[FloatArray, FloatArray]:
+        """(μ_S(d), μ_C(d)) per beam for the sliding distances ``distance`` [m]."""
+        w = np.exp(-np.asarray(distance, dtype=float) / self.distance)
+        mu_s: FloatArray = params.mu_s - (params.mu_s - self.mu_s0) * w
+        mu_c: FloatArray = params.mu_c - (params.mu_c - self.mu_c0) * w
+        return mu_s, mu_c
+
+
+def _rate_and_damping(v: FloatArray, f_z: FloatArray, p: LugreParams, v_d: float,
+                      mu_s: FloatArray | float | None = None,
+                      mu_c: FloatArray | float | None = None,
+                      ) -> tuple[FloatArray, FloatArray]:
+    """Per-beam bristle rate c = σ0 |v| / (g f_z) and σ1(|v|) (numpy).
+
+    ``mu_s``, ``mu_c``: per-beam coefficients (running-in); None: those of ``p``.
+    """
     speed = np.hypot(v[:, 0], v[:, 1])
-    g = p.mu_c + (p.mu_s - p.mu_c) * np.exp(-((speed / p.v_s) ** p.alpha))
+    ms = p.mu_s if mu_s is None else mu_s
+    mc = p.mu_c if mu_c is None else mu_c
+    g = mc + (ms - mc) * np.exp(-((speed / p.v_s) ** p.alpha))
     c = p.sigma0 * speed / (g * f_z)
     s1 = p.sigma1 * np.exp(-((speed / v_d) ** 2)) if v_d > 0.0 else np.full(speed.shape,
                                                                                p.sigma1)
@@ -261,11 +402,16 @@ def _rate_and_damping(v: FloatArray, f_z: FloatArray, p: LugreParams,
 def advance_reference(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
                       s_dot: FloatArray, h: float, steps: int, stiffness: sp.spmatrix,
                       f_z: FloatArray, p: LugreParams, v_d: float,
-                      impulse: FloatArray) -> None:
+                      impulse: FloatArray, dist: FloatArray | None = None,
+                      running_in: RunningIn | None = None) -> None:
     """The numpy formulation of :func:`_advance_kernel` (same steps, in place).
 
-    Arrays are (N, 2) except s, s_dot (2,); K is applied as a sparse matrix.
+    Arrays are (N, 2) except s, s_dot (2,) and ``dist`` (N,), the sliding distances that
+    ``running_in`` (None: constant μ_S, μ_C) reads and advances; K is applied as a sparse
+    matrix.
     """
+    if running_in is not None and dist is None:
+        raise ModelParameterError("running_in needs the sliding distances dist")
     m = p.mass
     h2m = 0.5 * h / m
     k = sp.csr_matrix(stiffness)
@@ -275,11 +421,17 @@ def advance_reference(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray
         return out
 
     fs = spring(u, s)
+    mu_s: FloatArray | None = None
+    mu_c: FloatArray | None = None
     for _ in range(steps):
-        c, s1 = _rate_and_damping(v, f_z, p, v_d)
+        if running_in is not None and dist is not None:
+            mu_s, mu_c = running_in.coefficients(dist, p)
+        c, s1 = _rate_and_damping(v, f_z, p, v_d, mu_s, mu_c)
         f_a = (p.sigma0 - s1 * c)[:, None] * z + (s1 + p.sigma2)[:, None] * v
         v += h2m * (fs - f_a)
-        c, s1 = _rate_and_damping(v, f_z, p, v_d)
+        c, s1 = _rate_and_damping(v, f_z, p, v_d, mu_s, mu_c)
+        if running_in is not None and dist is not None:
+            dist += h * np.hypot(v[:, 0], v[:, 1])
         ch = c * h
         a = np.exp(-ch)
         phi = np.where(ch > 1e-9, (1.0 - a) / np.maximum(c, 1e-300), h * (1.0 - 0.5 * ch))
@@ -320,6 +472,7 @@ class VerletLugreNetwork:
         step_factor: float = 0.75,
         sigma1_decay_velocity: float | None = None,
         compiled: bool = True,
+        running_in: RunningIn | None = None,
     ) -> None:
         """Create the network at rest.
 
@@ -331,6 +484,8 @@ class VerletLugreNetwork:
             sigma1_decay_velocity: v_d [m/s] of σ1(v) = σ1 exp(-(v/v_d)^2); None: constant σ1.
             compiled: numba kernel (True; α = 2 only, else the reference) or the numpy
                 reference (False).
+            running_in: μ_S, μ_C rising with each beam's sliding distance (:class:`RunningIn`,
+                final values ``params.mu_s``, ``mu_c``); None (default): constant.
 
         Raises:
             ModelParameterError: invalid parameters, step factor or v_d.
@@ -344,6 +499,11 @@ class VerletLugreNetwork:
         if sigma1_decay_velocity is not None and not (np.isfinite(v_d) and v_d > 0.0):
             raise ModelParameterError(
                 f"sigma1_decay_velocity must be > 0 m/s or None, got {sigma1_decay_velocity}")
+        if running_in is not None:
+            err = running_in.validate()
+            if err:
+                raise ModelParameterError(err)
+        self.running_in = running_in
         self.p = params
         self.K = sp.csr_matrix(stiffness)
         self.n = self.K.shape[0] // 2
@@ -353,6 +513,10 @@ class VerletLugreNetwork:
         self._ei, self._ej, ec, rd = spring_edges(self.K)
         self._ec = np.ascontiguousarray(ec.T)
         self._rd = np.ascontiguousarray(rd.T)
+        #: [m] sliding distance d_i = ∫|u̇_i| dt of every beam (advanced with ``running_in`` only)
+        self.distance = np.zeros(self.n)
+        self._run_in = (np.zeros(3) if running_in is None else np.array(
+            [running_in.mu_s0, running_in.mu_c0, 1.0 / running_in.distance]))
         self.f_z = np.zeros(self.n)
         self.set_normal_load(f_z)
         # state rows x and y ((2, N), contiguous for the kernel); u, v, z are (N, 2) views
@@ -383,7 +547,7 @@ class VerletLugreNetwork:
             raise ModelParameterError(f"need {self.n} finite normal loads")
         self.f_z = np.maximum(f, 1e-9 * max(float(np.max(f)) if f.size else 0.0, 1e-9))
         if hasattr(self, "_z"):
-            reach = self.p.mu_s * self.f_z / self.p.sigma0
+            reach = self.coefficients()[0] * self.f_z / self.p.sigma0
             mag = np.hypot(self._z[0], self._z[1])
             over = mag > reach
             if over.any():
@@ -402,13 +566,18 @@ class VerletLugreNetwork:
             steps = min(steps, max(1, int(max_steps)))
         h = duration / steps
         sd = np.asarray(s_dot, dtype=float).reshape(2)
-        if self.compiled:
+        if self.compiled and self.running_in is not None:
+            _advance_kernel_running_in(self._u, self._v, self._z, self.s, sd, h, steps,
+                                       self._ei, self._ej, self._ec, self._rd, self.f_z,
+                                       self._params, self._impulse, self.distance,
+                                       self._run_in)
+        elif self.compiled:
             _advance_kernel(self._u, self._v, self._z, self.s, sd, h, steps, self._ei,
                             self._ej, self._ec, self._rd, self.f_z, self._params,
                             self._impulse)
         else:
             advance_reference(self.u, self.v, self.z, self.s, sd, h, steps, self.K, self.f_z,
-                              self.p, self.v_d, self.impulse)
+                              self.p, self.v_d, self.impulse, self.distance, self.running_in)
         self.time += duration
         self.friction_prev = self.friction
         self.friction = self._friction()
@@ -438,9 +607,19 @@ class VerletLugreNetwork:
         out: FloatArray = self._impulse.T
         return out
 
+    def coefficients(self) -> tuple[FloatArray, FloatArray]:
+        """(μ_S, μ_C) of every beam now: constant, or by ``running_in`` at its distance."""
+        if self.running_in is None:
+            return np.full(self.n, self.p.mu_s), np.full(self.n, self.p.mu_c)
+        return self.running_in.coefficients(self.distance, self.p)
+
     def _friction(self) -> FloatArray:
         """f_f of (3.7b) at the current state."""
-        c, s1 = _rate_and_damping(self.v, self.f_z, self.p, self.v_d)
+        if self.running_in is None:
+            c, s1 = _rate_and_damping(self.v, self.f_z, self.p, self.v_d)
+        else:
+            mu_s, mu_c = self.coefficients()
+            c, s1 = _rate_and_damping(self.v, self.f_z, self.p, self.v_d, mu_s, mu_c)
         out: FloatArray = ((self.p.sigma0 - s1 * c)[:, None] * self.z
                            + (s1 + self.p.sigma2)[:, None] * self.v)
         return out
@@ -452,8 +631,15 @@ class VerletLugreNetwork:
         return out
 
     def slipping(self) -> BoolArray:
-        """Per-beam slip state by Remark 3.1 (between the last two ``advance`` calls)."""
-        return classify_stick_slip(self.friction, self.friction_prev, self.f_z, self.p.mu_c)
+        """Per-beam slip state by Remark 3.1 (between the last two ``advance`` calls).
+
+        With ``running_in`` the kinetic level is each beam's current μ_C(d_i).
+        """
+        if self.running_in is None:
+            return classify_stick_slip(self.friction, self.friction_prev, self.f_z,
+                                       self.p.mu_c)
+        return classify_stick_slip(self.friction, self.friction_prev, self.f_z,
+                                   self.coefficients()[1])
 
     @property
     def total_friction(self) -> FloatArray:
