@@ -22,7 +22,9 @@ rokad_driver + rokad_sim + the listener run in a child process of this bench (py
 virtual bus is in-process). ``multi``: the two slip_detectors and the balance_controller are
 separate processes (``slip_pipeline launch`` of a generated graph); ``grouped``: those three
 share one process (a ``process:`` group, as in config/pipeline_full.yaml); ``single``: every
-node of the chain, driver and device included, in one process. Every process spins
+node of the chain, driver and device included, in one process, composed as ``slip_pipeline
+launch --single-process`` composes it (slip_bringup.intra_process: SlipState, AssistCommand
+and the driver's topics in-process, LegImu from this process over DDS). Every process spins
 ``slip_bringup.node_utils.make_executor`` (SLIPGUARD_EXECUTOR, events by default). The
 HOST_COMMAND loop runs at 500 Hz and, with ``send_on_command`` (default), also sends a frame as
 soon as a command is accepted, so t_can - t_drv is the driver's own cycle cost. Prints p50/p99/max,
@@ -129,10 +131,12 @@ def rokad_side(mode: str, graph: Path, out: Path) -> None:
     """
     import can
     import rclpy
+    from rclpy.clock import Clock, ClockType
     from rclpy.context import Context
     from rclpy.executors import ExternalShutdownException
     from rokad_driver.core.protocol import ID_HOST_COMMAND
     from rokad_driver.mock_pair import make_pair
+    from slip_bringup.intra_process import IntraProcessBus
     from slip_bringup.node_utils import make_executor
 
     switch = os.environ.get("SLIPGUARD_SWITCH_INTERVAL")
@@ -146,8 +150,6 @@ def rokad_side(mode: str, graph: Path, out: Path) -> None:
     if mode == "single":
         nodes += in_process_nodes(graph, ctx)
     ex = make_executor(context=ctx)  # SLIPGUARD_EXECUTOR, events by default (as the graph)
-    for nd in nodes:
-        ex.add_node(nd)
     accepted: list[tuple[float, float]] = []  # (stamp, t_drv)
     host = driver.host
     assert host is not None, "driver did not configure"
@@ -171,6 +173,12 @@ def rokad_side(mode: str, graph: Path, out: Path) -> None:
     signal.signal(signal.SIGINT, lambda *_: stop.set())
 
     def spin() -> None:
+        if mode == "single":  # composed, as slip_pipeline launch --single-process does
+            bus = IntraProcessBus()  # owned by this thread, which spins the nodes
+            bus.compose(nodes)
+            nodes[0].create_timer(1e-2, bus.drain, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        for nd in nodes:
+            ex.add_node(nd)
         with contextlib.suppress(ExternalShutdownException):
             ex.spin()
 
