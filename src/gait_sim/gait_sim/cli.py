@@ -75,6 +75,27 @@ def add_trial_args(p: argparse.ArgumentParser) -> None:
                         "none ~6.5 MB per simulated s)")
     p.add_argument("--no-noise", action="store_true", help="ideal sensors")
     p.add_argument("--no-harness", action="store_true", help="no hip guide force")
+    p.add_argument("--gait", action="append", default=[], metavar="NAME=VALUE",
+                   help="GaitParams override (repeatable, over the params file's gait: block; "
+                        "recorded in the metadata as gait.NAME), e.g. step_kp_hip=300")
+
+
+def gait_overrides(items: list[str]) -> dict[str, float]:
+    """``--gait NAME=VALUE`` items as a GaitParams override dict (true/false for flags)."""
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        name, value = name.strip(), value.strip()
+        if not sep or not name or not value:
+            raise GaitSimError(f"--gait {item!r}: expected NAME=VALUE, e.g. step_kp_hip=300")
+        if value.lower() in ("true", "false"):
+            out[name] = value.lower() == "true"
+            continue
+        try:
+            out[name] = float(value)
+        except ValueError as err:
+            raise GaitSimError(f"--gait {item!r}: {value!r} is not a number") from err
+    return out
 
 
 def config_from_args(a: argparse.Namespace) -> TrialConfig:
@@ -90,6 +111,9 @@ def config_from_args(a: argparse.Namespace) -> TrialConfig:
         cfg.noisy = False
     if a.no_harness:
         cfg.harness_max_force = 0.0
+    gait_items = getattr(a, "gait", None)   # absent in namespaces built without the parser
+    if gait_items:
+        cfg.gait = {**cfg.gait, **gait_overrides(gait_items)}
     if a.scenario == "slip":
         mu_s = a.mu_static if a.mu_static is not None else PATCH_STATIC.get(a.mu, 1.6 * a.mu)
         cfg.slip = SlipConfig(side=a.slip_side, step=a.slip_step, mu_static=mu_s,
