@@ -24,3 +24,9 @@ t -o "$OUT/slip_mu0.10_fall_left_100hz.mcap" $S --mu 0.1 --slip-side left --patc
 K="--scenario slip --speed 1.2 --rate 1000 --truth-rate 200 --slip-step 2"
 t -o "$OUT/slip_mu0.05_recovered_right_1khz.mcap" $K --mu 0.05 --slip-side right --patch-length 0.4 --seed 301 --duration 3.4
 t -o "$OUT/slip_mu0.10_fall_left_1khz.mcap" $K --mu 0.1 --slip-side left --patch-length 0.6 --seed 302
+
+# ch. 6.5's recovered sequence S1 -> S3 -> S4 -> S2 -> S1 (docs/gait_sim.md, "Phase sequences"):
+# 1.0 m/s, soap patch (Table 2.1), compensatory step with a softer swing hip (step_kp_hip 225;
+# the default 900 lifts the slipped foot). Cut at 3.6 s, 1.3 s after the onset: run on, the
+# walker falls at 4.36 s (the other recovered trials fall 0.55-0.6 s after their 2-s windows)
+t -o "$OUT/slip_mu0.10_recovered_s3s4s2_left_100hz.mcap" --scenario slip --speed 1.0 --rate 100 --slip-step 2 --mu 0.1 --slip-side left --patch-length 0.45 --gait step_kp_hip=225 --duration 3.6 --seed 205
