@@ -16,10 +16,10 @@ Measuring points (all wall clock, ``time.time()``, one machine):
   * t_drv: the driver accepting the AssistCommand of that stamp (``RokadHost.set_target``,
     wrapped on the driver's host object -- no rokad_driver file is changed);
   * t_can: the first HOST_COMMAND frame (id 0x100) the driver's command loop puts on the
-    virtual bus after t_drv, seen by a python-can Notifier listener on a third virtual bus of
-    the same channel (python-can stamps a virtual frame at send).
-rokad_driver + rokad_sim + the listener run in a child process of this bench (python-can's
-virtual bus is in-process). ``multi``: the two slip_detectors and the balance_controller are
+    virtual bus after t_drv: the return of the driver bus's ``send`` (wrapped), when the
+    frame is in the device's receive queue.
+rokad_driver + rokad_sim run in a child process of this bench (python-can's virtual bus is
+in-process). ``multi``: the two slip_detectors and the balance_controller are
 separate processes (``slip_pipeline launch`` of a generated graph); ``grouped``: those three
 share one process (a ``process:`` group, as in config/pipeline_full.yaml); ``single``: every
 node of the chain, driver and device included, in one process, composed as ``slip_pipeline
@@ -46,6 +46,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from slip_bringup.core.realtime import realtime_env
 
 ROOT = Path(__file__).resolve().parents[1]
 DOMAIN = int(os.environ.get("SLIPGUARD_BENCH_DOMAIN") or os.environ.get("ROS_DOMAIN_ID") or "97")
@@ -87,11 +88,13 @@ def leg_frames(bag: Path, side: str) -> list[list[tuple[int, tuple[float, ...]]]
             if len(f) == len(IMU_NAMES)]
 
 
-def graph_file(folder: Path, grouped: bool = False, balance_group: bool = False) -> Path:
+def graph_file(folder: Path, grouped: bool = False, balance_group: bool = False,
+               rt_priority: int = 0) -> Path:
     """slip_detector x2 + balance_controller (absolute params paths).
 
     ``grouped``: the three in one process; ``balance_group``: the balance controller alone in a
-    process group (so it spins make_executor too; its own main() spins rclpy.spin).
+    process group (so it spins make_executor too; its own main() spins rclpy.spin);
+    ``rt_priority``: every node's (as config/pipeline_full.yaml gives the control process).
     """
     cfg = ROOT / "config"
     text = ["graph: e2e_latency", "description: 1 kHz critical path for bench_e2e_latency",
@@ -101,11 +104,13 @@ def graph_file(folder: Path, grouped: bool = False, balance_group: bool = False)
                  "    executable: slip_detector", f"    namespace: /{side}",
                  f"    params: [{cfg / 'subject.yaml'}, {cfg / 'slip_detector.yaml'}]"]
         text += ["    process: control"] if grouped else []
+        text += [f"    rt_priority: {rt_priority}"] if rt_priority else []
     text += ["  - label: balance_controller", "    package: balance_control",
              "    executable: balance_controller",
              f"    params: [{cfg / 'subject.yaml'}, {cfg / 'balance_controller.yaml'}]"]
     text += ["    process: control"] if grouped else (
         ["    process: balance"] if balance_group else [])
+    text += [f"    rt_priority: {rt_priority}"] if rt_priority else []
     path = folder / "pipeline_e2e_latency.yaml"
     path.write_text("\n".join(text) + "\n")
     return path
@@ -136,12 +141,10 @@ def rokad_side(mode: str, graph: Path, out: Path) -> None:
     from rclpy.executors import ExternalShutdownException
     from rokad_driver.core.protocol import ID_HOST_COMMAND
     from rokad_driver.mock_pair import make_pair
+    from slip_bringup.core.realtime import apply_from_env
     from slip_bringup.intra_process import IntraProcessBus
     from slip_bringup.node_utils import make_executor
 
-    switch = os.environ.get("SLIPGUARD_SWITCH_INTERVAL")
-    if switch:  # as slip_pipeline does for a process group
-        sys.setswitchinterval(float(switch))
     ctx = Context()
     rclpy.init(context=ctx, domain_id=DOMAIN)
     chan = f"e2e_{os.getpid()}"
@@ -161,14 +164,18 @@ def rokad_side(mode: str, graph: Path, out: Path) -> None:
 
     host.set_target = set_target  # type: ignore[method-assign]
     frames_t: list[float] = []
+    # the driver's own send, wrapped: a listener bus on the channel cost the process ~7 % of
+    # a core (python-can's virtual bus deep-copies every frame for every receiver, ~25 us)
+    drv_bus = driver.bus
+    assert drv_bus is not None, "driver has no bus"
+    bus_send = drv_bus.send
 
-    class Listener(can.Listener):
-        def on_message_received(self, msg: can.Message) -> None:
-            if msg.arbitration_id == ID_HOST_COMMAND:
-                frames_t.append(msg.timestamp)
+    def send(msg: can.Message, timeout: float | None = None) -> None:
+        bus_send(msg, timeout)
+        if msg.arbitration_id == ID_HOST_COMMAND:  # on the bus: queued to the device
+            frames_t.append(time.time())
 
-    bus = can.Bus(interface="virtual", channel=chan)
-    notifier = can.Notifier(bus, [Listener()])
+    drv_bus.send = send  # type: ignore[method-assign]
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
 
@@ -182,6 +189,9 @@ def rokad_side(mode: str, graph: Path, out: Path) -> None:
         with contextlib.suppress(ExternalShutdownException):
             ex.spin()
 
+    failed = apply_from_env()  # every thread made so far; the spinner inherits it
+    if failed:
+        print(f"rokad side: {failed}", file=sys.stderr, flush=True)
     spinner = threading.Thread(target=spin, daemon=True)
     spinner.start()
     c0 = time.process_time()
@@ -199,8 +209,6 @@ def rokad_side(mode: str, graph: Path, out: Path) -> None:
     finally:
         cpu = time.process_time() - c0
         state = f"{host.safety.state.name} 0x{int(host.safety.faults):x} {host.safety.last_event}"
-        notifier.stop()
-        bus.shutdown()
         ex.shutdown()
         for nd in nodes:
             nd.destroy_node()
@@ -251,7 +259,7 @@ def renice(pid: int, nice: int) -> None:
 
 
 def run(mode: str, bag: Path, seconds: float, rate: float = 1000.0,
-        nice: int = 0) -> dict[str, Any]:
+        nice: int = 0, rt_priority: int = 0) -> dict[str, Any]:
     """Measure one mode: graph process(es) + rokad process, LegImu from this process."""
     import rclpy
     from rclpy.context import Context
@@ -265,8 +273,13 @@ def run(mode: str, bag: Path, seconds: float, rate: float = 1000.0,
     period = 1.0 / rate
     n = int(seconds * rate)
     tmp = Path(tempfile.mkdtemp(prefix="e2e_lat_"))
-    graph = graph_file(tmp, grouped=mode == "grouped", balance_group=mode == "split")
+    graph = graph_file(tmp, grouped=mode == "grouped", balance_group=mode == "split",
+                       rt_priority=rt_priority)
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    # the rokad side as config/pipeline_full.yaml's rokad process: 5 above the chain (in
+    # single mode it is the whole chain's process)
+    side_prio = rt_priority + 5 if rt_priority and mode != "single" else rt_priority
+    side_env = {**env, **realtime_env(min(99, side_prio))}
     proc = None
     log = (tmp / "pipeline.log").open("w")
     if mode in ("multi", "grouped", "split"):
@@ -274,7 +287,7 @@ def run(mode: str, bag: Path, seconds: float, rate: float = 1000.0,
                                 stdout=subprocess.DEVNULL, stderr=log, start_new_session=True)
     result = tmp / "rokad_side.npz"
     side = subprocess.Popen([sys.executable, __file__, "--role", "rokad", "--mode", mode,
-                             "--graph", str(graph), "--out", str(result)], env=env,
+                             "--graph", str(graph), "--out", str(result)], env=side_env,
                             stdout=subprocess.PIPE, stderr=log, text=True,
                             start_new_session=True)  # its own session, as a graph node
     ctx = Context()
@@ -348,7 +361,8 @@ def run(mode: str, bag: Path, seconds: float, rate: float = 1000.0,
     wall = n * period + 3.0
     return {"mode": mode, "sent": n, "commands": len(to_drv), "to_driver": to_drv,
             "to_can": to_can, "late": late, "rate": rate, "load": os.getloadavg(),
-            "cpu": cpu, "wall": wall, "state": str(seen["state"]), "nice": nice}
+            "cpu": cpu, "wall": wall, "state": str(seen["state"]), "nice": nice,
+            "rt": rt_priority}
 
 
 def show(r: dict[str, Any]) -> None:
@@ -360,6 +374,8 @@ def show(r: dict[str, Any]) -> None:
     la = ", ".join(f"{x:.1f}" for x in r["load"])
     cpu = ", ".join(f"{k} {v:.1f} s ({100 * v / r['wall']:.0f} %)" for k, v in r["cpu"].items())
     nice = f" (nice {r['nice']})" if r["nice"] else ""
+    nice += (f" (SCHED_FIFO {r['rt']}, rokad {min(99, r['rt'] + 5)}, 1 ms GIL interval)"
+             if r["rt"] else "")
     print(f"== {r['mode']}{nice}: {r['sent']} LegImu per leg at {r['rate']:.0f} Hz, "
           f"{r['commands']} AssistCommands reached the driver, {r['late']} publishes >5 ms late;"
           f" load average {la}")
@@ -383,6 +399,11 @@ def main() -> None:
     ap.add_argument("--nice", type=int, default=0,
                     help="nice value for every process of the chain (e.g. -10: the chain gets "
                     "the CPU it needs on a shared machine; needs CAP_SYS_NICE)")
+    ap.add_argument("--rt-priority", type=int, default=0, metavar="N",
+                    help="SCHED_FIFO priority of the chain's processes (rt_priority in the "
+                    "generated graph, as config/pipeline_full.yaml sets 40), rokad side N+5, "
+                    "with a 1 ms GIL switch interval (slip_bringup.core.realtime); the source "
+                    "keeps normal scheduling; default 0: none")
     ap.add_argument("--role", default="main", help=argparse.SUPPRESS)
     ap.add_argument("--graph", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--out", default=None, help=argparse.SUPPRESS)
@@ -397,7 +418,7 @@ def main() -> None:
         args.mode, (args.mode,))
     for mode, rate in [(m, r) for m in modes for r in (args.rate or [1000.0])]:
         try:
-            show(run(mode, bag, args.seconds, rate, args.nice))
+            show(run(mode, bag, args.seconds, rate, args.nice, args.rt_priority))
         except Exception as err:  # a bench prints what failed, the next mode still runs
             print(f"== {mode}-process at {rate:.0f} Hz: FAILED: {err!r}")
         sys.stdout.flush()

@@ -18,6 +18,12 @@
 #   left_contact, right_contact: a contact_estimator each (the ~3 ms patch solves of the two
 #            shoes run on both cores)
 #   rokad:   rokad_driver + rokad_sim (python-can's virtual bus is in-process)
+# Real time: the control and rokad processes run every thread SCHED_FIFO (rt_priority 40 and
+#   45, the driver above the chain that feeds it) with a 1 ms GIL switch interval, applied
+#   after start-up (slip_bringup.core.realtime); the ingest and contact processes keep normal
+#   scheduling. On a host loaded by other work this keeps the LegImu -> CAN frame latency at
+#   ~1 / 3 ms p50 / p99 (bench/bench_e2e_latency.py). Without CAP_SYS_NICE (or an rtprio
+#   limit) the processes log a warning and run normally; `--no-realtime` turns it off.
 #   the four ingest nodes stay a process each: together they take 12k raw samples/s at 1x,
 #   more than one Python thread can carry for a fast replay
 # Start: slip_pipeline launch full [--single-process]   (make demo does it for you)
@@ -61,6 +67,7 @@ nodes:
     params: [subject.yaml, slip_detector.yaml, slip_detector_gait_sim.yaml]
     parameters: {use_sim_time: true}
     process: control
+    rt_priority: 40
   - label: right_slip_detector
     package: slip_detection
     executable: slip_detector
@@ -68,6 +75,7 @@ nodes:
     params: [subject.yaml, slip_detector.yaml, slip_detector_gait_sim.yaml]
     parameters: {use_sim_time: true}
     process: control
+    rt_priority: 40
   - label: left_contact_estimator
     package: shoe_contact
     executable: contact_estimator
@@ -91,6 +99,7 @@ nodes:
     # the driver still drops a command 0.1 s after its arrival (command_timeout)
     parameters: {use_sim_time: true, assist.command_duration: 0.2}
     process: control
+    rt_priority: 40
   - label: rokad_driver
     package: rokad_driver
     executable: rokad_driver
@@ -105,9 +114,11 @@ nodes:
     parameters: {use_sim_time: true, status_timeout: 1.0, heartbeat_timeout: 1.0,
                  command_timeout: 1.0}
     process: rokad
+    rt_priority: 45
   - label: rokad_sim
     package: rokad_driver
     executable: rokad_sim
     params: [subject.yaml, rokad_sim.yaml]
     parameters: {command_timeout: 1.0, heartbeat_timeout: 1.0}   # firmware watchdogs, as above
     process: rokad
+    rt_priority: 45

@@ -4,7 +4,10 @@
 
 Reads ``<config_dir>/pipeline_<graph>.yaml`` (the file ``slip_pipeline launch <graph>`` uses)
 and starts every node with the same params files, inline parameters, namespace, name and
-remappings, so both tools bring up the same graph. Not used here (no ``launch`` on PyPI).
+remappings, so both tools bring up the same graph, each node in a process of its own; a
+node's ``rt_priority`` reaches it as the environment slip_pipeline sets (the nodes spun by
+slip_bringup.node_utils make their threads SCHED_FIFO before they spin; rokad_driver's and
+rokad_sim's own main() do not: use ``chrt`` for them). Not used here (no ``launch`` on PyPI).
 """
 
 import os
@@ -15,6 +18,7 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from slip_bringup.core.graph import load_graph, resolve_graph_path
+from slip_bringup.core.realtime import realtime_env
 
 
 def _nodes(context, *args, **kwargs):
@@ -31,6 +35,7 @@ def _nodes(context, *args, **kwargs):
             namespace=spec.namespace or None, parameters=parameters,
             remappings=list(spec.remappings), arguments=list(spec.args), output="screen",
             respawn=False, on_exit=None,
+            additional_env=realtime_env(spec.rt_priority) or None,
         ))
     return actions
 

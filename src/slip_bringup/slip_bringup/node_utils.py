@@ -192,11 +192,35 @@ def spin_node(node: Node, kind: str | None = None) -> None:
     """
     executor = make_executor(kind, context=node.context)
     executor.add_node(node)
+    apply_realtime(node.get_logger())
     try:
         with profiled(node.get_name()):
             executor.spin()
     finally:
         executor.shutdown()
+
+
+def apply_realtime(logger: Any) -> None:
+    """Apply the real-time scheduling slip_pipeline asked for (core.realtime).
+
+    Called right before the process spins; logs what was applied, or why it was refused (the
+    node then runs with normal scheduling).
+    """
+    from slip_bringup.core.realtime import (
+        PRIORITY_ENV,
+        SWITCH_INTERVAL_ENV,
+        apply_from_env,
+        fifo_priority,
+    )
+
+    if not os.environ.get(PRIORITY_ENV) and not os.environ.get(SWITCH_INTERVAL_ENV):
+        return
+    failed = apply_from_env()
+    if failed:
+        logger.warning(failed)
+    else:
+        logger.info(f"real-time: SCHED_FIFO priority {fifo_priority()}, GIL switch interval "
+                    f"{1e3 * sys.getswitchinterval():g} ms")
 
 
 def run_node(
@@ -216,6 +240,7 @@ def run_node(
         node = factory()
         executor = make_executor()
         executor.add_node(node)
+        apply_realtime(node.get_logger())
         with profiled(name):
             executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

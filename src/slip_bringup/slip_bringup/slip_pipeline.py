@@ -6,6 +6,7 @@ Usage::
     slip_pipeline launch ingest --single-process   # all nodes in one process, one executor
     slip_pipeline launch ingest --duration 10      # stop after 10 s
     slip_pipeline launch full --nice -10           # every node at nice -10 (shared host)
+    slip_pipeline launch full --no-realtime        # ignore the graph's rt_priority
     slip_pipeline launch full --exclude left_imu_ingest,right_imu_ingest   # all but these
     slip_pipeline replay full BAG -o OUT.mcap      # the graph composed in one process with
                                                    # the bag player and a recorder (no DDS)
@@ -20,8 +21,12 @@ message lost, sim-time timers fired at the bag's time): see slip_bringup.replay.
 
 ``launch`` forwards SIGINT/SIGTERM to the nodes, stops them cleanly (SIGINT, then SIGTERM,
 then SIGKILL after a grace period) and fails loudly, naming the node, when a required node
-dies. There is no ``ros2`` CLI or ``launch`` on PyPI: on a full ROS 2 install the launch files
-in slip_bringup/launch start the same graph with the same params files.
+dies. Node processes whose graph entry sets ``rt_priority`` (pipeline_full: the control
+chain and the ROKAD pair) switch every thread to SCHED_FIFO and a 1 ms GIL switch interval
+right before they spin (slip_bringup.core.realtime; without CAP_SYS_NICE they log a warning
+and run with normal scheduling). There is no ``ros2`` CLI or ``launch`` on PyPI: on a full
+ROS 2 install the launch files in slip_bringup/launch start the same graph with the same
+params files.
 """
 
 from __future__ import annotations
@@ -44,6 +49,7 @@ from pathlib import Path
 from types import FrameType, ModuleType
 from typing import Any
 
+from slip_bringup.core import realtime
 from slip_bringup.core.graph import (
     Graph,
     GraphError,
@@ -127,11 +133,11 @@ class _Child:
     """One supervised process: a node, or a process group of several nodes."""
 
     def __init__(self, label: str, what: str, command: list[str], required: bool,
-                 nice: int = 0) -> None:
+                 nice: int = 0, env: dict[str, str] | None = None) -> None:
         self.label, self.what, self.required = label, what, required
         self.proc = subprocess.Popen(
             command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL, start_new_session=True, text=True, bufsize=1,
+            stdin=subprocess.DEVNULL, start_new_session=True, text=True, bufsize=1, env=env,
         )
         if nice:  # before the node creates its threads: they inherit it
             failed = set_priority(self.proc.pid, nice)
@@ -153,9 +159,30 @@ class _Child:
                 os.killpg(self.proc.pid, sig)
 
 
+def group_priority(specs: Sequence[NodeSpec], default: int = 0) -> int:
+    """The SCHED_FIFO priority of a process.
+
+    Its nodes' highest ``rt_priority``, else ``default`` (0: normal scheduling).
+    """
+    return max(s.rt_priority for s in specs) or default
+
+
+def child_env(priority: int) -> dict[str, str]:
+    """The environment of a node process: this one's, with the real-time request."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in (realtime.PRIORITY_ENV, realtime.SWITCH_INTERVAL_ENV)}
+    return {**env, **realtime.realtime_env(priority)}
+
+
 def launch_processes(graph: Graph, overrides: dict[str, Path], duration: float | None,
-                     nice: int = 0, intra_process: bool = True) -> int:
-    """Start every node as its own process and supervise them; returns the exit status."""
+                     nice: int = 0, intra_process: bool = True, rt_default: int = 0,
+                     use_realtime: bool = True) -> int:
+    """Start every node as its own process and supervise them; returns the exit status.
+
+    A process whose nodes ask for ``rt_priority`` (or ``rt_default`` for the others) makes
+    its threads SCHED_FIFO right before it spins (slip_bringup.core.realtime); with
+    ``use_realtime`` False none does.
+    """
     stop = threading.Event()
     received: list[int] = []
 
@@ -168,16 +195,21 @@ def launch_processes(graph: Graph, overrides: dict[str, Path], duration: float |
     status = 0
     try:
         for name, specs in process_groups(graph):
-            if len(specs) == 1 and not specs[0].process:
+            priority = group_priority(specs, rt_default) if use_realtime else 0
+            env = child_env(priority)
+            # a real-time node runs through the process-group path even alone: that path
+            # applies the priority for any node class (rokad_driver's own main() does not)
+            if len(specs) == 1 and not specs[0].process and not priority:
                 spec = specs[0]
                 children.append(_Child(spec.label, f"{spec.package}/{spec.executable}",
-                                       node_command(spec, overrides), spec.required, nice))
+                                       node_command(spec, overrides), spec.required, nice,
+                                       env))
             else:
                 command = [sys.executable, "-m", "slip_bringup.slip_pipeline", "launch",
                            str(graph.path), "--single-process", "--process", name,
                            *(["--no-intra-process"] if not intra_process else [])]
                 children.append(_Child(name, "process of " + ", ".join(s.label for s in specs),
-                                       command, any(s.required for s in specs), nice))
+                                       command, any(s.required for s in specs), nice, env))
         _log(f"graph {graph.name!r}: started {len(children)} processes "
              f"({', '.join(c.label for c in children)})")
         deadline = time.monotonic() + duration if duration else None
@@ -285,7 +317,7 @@ def launch_single_process(graph: Graph, overrides: dict[str, Path],
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 
     from slip_bringup.intra_process import IntraProcessBus
-    from slip_bringup.node_utils import EXECUTOR_ENV, make_executor, profiled
+    from slip_bringup.node_utils import EXECUTOR_ENV, apply_realtime, make_executor, profiled
 
     rclpy.init(args=["--ros-args"])
     if os.environ.get(EXECUTOR_ENV) == "multi":
@@ -315,6 +347,8 @@ def launch_single_process(graph: Graph, overrides: dict[str, Path],
         if duration:  # wall time (a node on /clock would never see it without a player)
             nodes[0].create_timer(duration, lambda: rclpy.try_shutdown(),
                                   clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if nodes:
+            apply_realtime(nodes[0].get_logger())
         with profiled(graph.nodes[0].process or graph.name if graph.nodes else graph.name):
             executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -376,6 +410,14 @@ def cmd_replay(graph: Graph, overrides: dict[str, Path], ns: argparse.Namespace)
     return 130 if result.interrupted else 0
 
 
+def _priority(text: str) -> int:
+    """Parse --rt-priority (argparse type)."""
+    try:
+        return realtime.check_priority(int(text))
+    except (ValueError, realtime.RealtimeError) as err:
+        raise argparse.ArgumentTypeError(str(err)) from err
+
+
 def _log(msg: str, error: bool = False) -> None:
     prefix = "[slip_pipeline] error: " if error else "[slip_pipeline] "
     print(f"{prefix}{msg}", file=sys.stderr, flush=True)
@@ -406,6 +448,11 @@ def main(argv: list[str] | None = None) -> None:
                           help="nice value of every node process (and of its session's "
                           "autogroup), e.g. -10 on a shared non-real-time host; needs "
                           "CAP_SYS_NICE for negative values (default 0: unchanged)")
+    p_launch.add_argument("--rt-priority", type=_priority, default=0, metavar="N",
+                          help="SCHED_FIFO priority (1..99) of every node process whose graph "
+                          "entry sets no rt_priority (default 0: normal scheduling)")
+    p_launch.add_argument("--no-realtime", action="store_true",
+                          help="ignore the graph's rt_priority: normal scheduling everywhere")
     p_launch.add_argument("--process", default=None, help=argparse.SUPPRESS)  # one group only
     p_launch.add_argument("--no-intra-process", action="store_true",
                           help="nodes sharing a process talk over DDS (default: directly, "
@@ -467,12 +514,19 @@ def main(argv: list[str] | None = None) -> None:
                 if not graph.nodes:
                     raise PipelineError(f"no process {ns.process!r} in the graph")
             if ns.single_process:
-                if ns.nice and ns.process is None:  # this process only (not the caller's
-                    os.setpriority(os.PRIO_PROCESS, 0, ns.nice)  # session autogroup)
+                if ns.process is None:  # the whole graph (not a group a launch started)
+                    if ns.nice:  # this process only (not the caller's session autogroup)
+                        os.setpriority(os.PRIO_PROCESS, 0, ns.nice)
+                    for key in (realtime.PRIORITY_ENV, realtime.SWITCH_INTERVAL_ENV):
+                        os.environ.pop(key, None)  # applied by launch_single_process
+                    os.environ.update(realtime.realtime_env(
+                        group_priority(graph.nodes, ns.rt_priority) if not ns.no_realtime
+                        else 0))
                 sys.exit(launch_single_process(graph, overrides, ns.duration,
                                                not ns.no_intra_process))
             sys.exit(launch_processes(graph, overrides, ns.duration, ns.nice,
-                                      not ns.no_intra_process))
+                                      not ns.no_intra_process, ns.rt_priority,
+                                      not ns.no_realtime))
     except (GraphError, PipelineError) as err:
         sys.exit(f"slip_pipeline: {err}")
     except BrokenPipeError:  # `slip_pipeline show ... | head`

@@ -48,6 +48,10 @@ nodes:
     ("nodes: [{package: p, executable: e, colour: red}]", "unknown keys"),
     ("nodes: [{package: p, executable: e}, {package: p, executable: e}]", "appears twice"),
     ("graph: [", "cannot read"),
+    ("nodes: [{package: p, executable: e, rt_priority: 100}]", "rt_priority must be"),
+    ("nodes: [{package: p, executable: e, rt_priority: -1}]", "rt_priority must be"),
+    ("nodes: [{package: p, executable: e, rt_priority: high}]", "rt_priority must be"),
+    ("nodes: [{package: p, executable: e, rt_priority: true}]", "rt_priority must be"),
 ])
 def test_bad_graphs_say_what_to_fix(tmp_path, text, fragment):
     with pytest.raises(GraphError, match=fragment):

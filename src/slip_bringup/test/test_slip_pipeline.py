@@ -100,3 +100,57 @@ def test_nice_is_applied_to_every_node_process(tmp_path, ros_env):
         proc.send_signal(signal.SIGINT)
         proc.communicate(timeout=30)
     assert proc.returncode == 0
+
+
+def test_rt_priority_makes_the_node_process_sched_fifo(tmp_path, ros_env):
+    """A node with rt_priority spins with every thread SCHED_FIFO; --no-realtime keeps it off."""
+    import os
+
+    tag = tmp_path.name.replace("-", "_")
+    p = tmp_path / "pipeline_rt.yaml"
+    p.write_text(f"""
+graph: rt
+nodes:
+  - label: rt_node
+    package: slip_detection
+    executable: imu_ingest
+    namespace: /left
+    name: imu_ingest_{tag}
+    params: [{CONFIG / 'imu_ingest.yaml'}]
+    rt_priority: 9
+""")
+    can_fifo = subprocess.run(["python3", "-c", "import os; os.sched_setscheduler(0, "
+                               "os.SCHED_FIFO, os.sched_param(1))"]).returncode == 0
+    for extra, expect in (([], 9 if can_fifo else 0), (["--no-realtime"], 0)):
+        proc = subprocess.Popen(["slip_pipeline", "launch", str(p), *extra], env=ros_env,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        try:
+            assert proc.stdout is not None
+            lines: list[str] = []
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and not any("-> /" in x for x in lines):
+                lines.append(proc.stdout.readline())
+            if not extra:  # the priority is applied after the node is made, before it spins
+                while time.monotonic() < deadline and not any(
+                        "SCHED_FIFO" in x for x in lines):
+                    lines.append(proc.stdout.readline())
+            else:
+                time.sleep(1.0)
+            log = "".join(lines)
+            if extra:
+                assert "real-time" not in log and "SCHED_FIFO" not in log
+            else:
+                assert ("real-time: SCHED_FIFO priority 9, GIL switch interval 1 ms" in log
+                        if can_fifo else "CAP_SYS_NICE" in log), log
+            # the node process: the launcher's child (a process group of one node when it
+            # is real-time, the node's own executable otherwise)
+            pids = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+            assert len(pids) == 1, log
+            tids = os.listdir(f"/proc/{pids[0]}/task")
+            prios = {os.sched_getparam(int(t)).sched_priority for t in tids}
+            fifo = {os.sched_getscheduler(int(t)) == os.SCHED_FIFO for t in tids}
+            assert prios == {expect} and fifo == {bool(expect)}, (tids, prios)
+        finally:
+            proc.send_signal(signal.SIGINT)
+            proc.communicate(timeout=30)
+        assert proc.returncode == 0

@@ -18,6 +18,10 @@ A graph file (``config/pipeline_<name>.yaml``) lists the nodes to start::
         process: rokad                  # optional: nodes naming the same process share one
                                         # (e.g. rokad_driver + rokad_sim on python-can's
                                         # in-process virtual bus); default: a process each
+        rt_priority: 40                 # optional: SCHED_FIFO priority 1..99 of the node's
+                                        # process (a group takes its nodes' highest), applied
+                                        # before it spins (slip_bringup.core.realtime);
+                                        # default 0: normal scheduling
 
 Every node gets the same ``--ros-args`` in the multi-process and the single-process mode.
 """
@@ -32,8 +36,10 @@ from typing import Any
 
 import yaml
 
+from slip_bringup.core.realtime import RealtimeError, check_priority
+
 _NODE_KEYS = {"label", "package", "executable", "namespace", "name", "params", "parameters",
-              "remappings", "args", "required", "process"}
+              "remappings", "args", "required", "process", "rt_priority"}
 
 
 class GraphError(ValueError):
@@ -55,6 +61,7 @@ class NodeSpec:
     args: tuple[str, ...] = ()
     required: bool = True
     process: str = ""  # nodes with the same non-empty process name share one process
+    rt_priority: int = 0  # SCHED_FIFO priority of the node's process (0: normal scheduling)
 
     def overrides_yaml(self) -> str:
         """The inline ``parameters`` as a params file for this node alone, passed last.
@@ -177,6 +184,10 @@ def _node(path: Path, index: int, raw: Any) -> NodeSpec:
     remappings = raw.get("remappings", {}) or {}
     if not isinstance(parameters, Mapping) or not isinstance(remappings, Mapping):
         raise GraphError(f"{where}: 'parameters' and 'remappings' must be mappings")
+    try:
+        rt_priority = check_priority(raw.get("rt_priority", 0))
+    except RealtimeError as err:
+        raise GraphError(f"{where}: {err}") from err
     ns = str(raw.get("namespace", "") or "")
     if ns and not ns.startswith("/"):
         raise GraphError(f"{where}: namespace {ns!r} must be absolute (start with '/')")
@@ -187,6 +198,7 @@ def _node(path: Path, index: int, raw: Any) -> NodeSpec:
         remappings=tuple((str(k), str(v)) for k, v in remappings.items()),
         args=tuple(str(a) for a in raw.get("args", []) or []),
         required=bool(raw.get("required", True)), process=str(raw.get("process", "") or ""),
+        rt_priority=rt_priority,
     )
 
 
