@@ -7,8 +7,9 @@ Prints the figures of docs/gait_sim.md "Phase sequences":
    peak come, before or after the trailing toe-off?
 2. Slip onsets on uniform patches (μ_s / μ_d grid): onset after the heel strike against the
    trailing toe-off, and the ground-truth phase when the slip is confirmed.
-3. The closest recovered trial (1.0 m/s, μ_s 0.55 / μ_d 0.07, 0.415 m patch): its
-   ground-truth phase timeline next to the physical events (slide stop, step load).
+3. The trial of bags/slip_mu0.10_recovered_s3s4s2_left_100hz.mcap (1.0 m/s, soap μ_s 0.55 /
+   μ_d 0.1, 0.45 m patch, step_kp_hip 225) and the same with the default step gain (900):
+   ground-truth phase timeline next to the physical events (slide stop, step load, flight).
 
 Run: python bench/bench_gait_sim_phase_sequence.py [--quick]   (~20 s CPU; --quick ~6 s)
 """
@@ -57,10 +58,10 @@ def rcof_profile(speed: float) -> dict[str, float]:
 
 
 def slip_trial(speed: float, mu_s: float, mu_d: float, length: float,
-               rate: float = 100.0) -> dict[str, Any]:
+               rate: float = 100.0, gait: dict[str, float] | None = None) -> dict[str, Any]:
     """One left-foot slip trial (patch under the heel strike after the 2nd left toe-off)."""
     cfg = TrialConfig(speed=speed, rate=rate, duration=8.0, noisy=False, seed=1,
-                      post_slip_duration=0.8,
+                      post_slip_duration=0.8, gait=gait or {},
                       slip=SlipConfig(side="left", step=2, mu_static=mu_s, mu_dynamic=mu_d,
                                       length=length))
     tr = Trial(cfg)
@@ -82,6 +83,35 @@ def slip_trial(speed: float, mu_s: float, mu_d: float, length: float,
                flagged_phase=PHASE[flagged.phase] if flagged else "-",
                flagged_t=flagged.t if flagged else float("nan"))
     return out
+
+
+def timeline(r: dict[str, Any]) -> None:
+    """Print the phase timeline of a slip trial next to its physical events."""
+    hs, frames, side, other = r["hs"], r["frames"], r["side"], r["other"]
+    seq: list[tuple[float, int]] = []
+    for f in frames:
+        if hs - 0.01 <= f.t <= hs + 0.6 and (not seq or seq[-1][1] != f.phase):
+            seq.append((f.t, f.phase))
+    print("  phases (ms after the heel strike on the patch): "
+          + " ".join(f"{PHASE[p]}@{1000 * (t - hs):.0f}" for t, p in seq))
+    ms = lambda t: 1000.0 * (t - hs)  # noqa: E731
+    print(f"  onset {ms(r['onset']):.0f} ms, trailing toe-off {ms(r['to']):.0f} ms, "
+          f"first slide {float(r['slip']['distance']):.3f} m, outcome {r['outcome']}")
+    flight = next((f.t for f in frames if hs + 0.005 <= f.t <= hs + 0.6
+                   and not f.feet[side].in_contact), None)
+    print("  slipped foot " + (f"leaves the floor at {ms(flight):.0f} ms" if flight else
+                               "stays on the floor through the first 600 ms"))
+    touch = next(f for f in frames if f.t > r["to"] + 0.02 and f.feet[other].in_contact)
+    both = [f for f in frames if touch.t <= f.t < hs + 0.6 and f.feet[other].normal_force > 300
+            and abs(f.feet[side].xdot_s) > 0.3]
+    print(f"  the other foot touches down at {ms(touch.t):.0f} ms at "
+          f"{touch.feet[other].xdot_s:.2f} m/s; {len(both)} ms with it loaded (> 300 N) "
+          f"while the slipped foot still slides (> 0.3 m/s)")
+    stop = next((f for f in frames if f.t > touch.t and all(
+        f.feet[s].in_contact and abs(f.feet[s].xdot_s) < 0.05 for s in (side, other))), None)
+    if stop is not None:
+        print(f"  both feet down and at rest (< 0.05 m/s) from {ms(stop.t):.0f} ms; "
+              f"slipped x_s {stop.feet[side].x_s:.3f} m")
 
 
 def main() -> None:
@@ -117,31 +147,12 @@ def main() -> None:
               f"({1000 * (r['flagged_t'] - r['hs']):.0f} ms) "
               f"| {float(r['slip']['distance']):.3f} |")
 
-    print("\n3) closest recovered trial: 1.0 m/s, μ_s 0.55 / μ_d 0.07, patch 0.415 m, "
-          "delay 0.2 s (1 kHz truth)")
-    r = slip_trial(1.0, 0.55, 0.07, 0.415, rate=1000.0)
-    hs, frames = r["hs"], r["frames"]
-    seq: list[tuple[float, int]] = []
-    for f in frames:
-        if hs - 0.01 <= f.t <= hs + 0.5 and (not seq or seq[-1][1] != f.phase):
-            seq.append((f.t, f.phase))
-    print("  phases (ms after the heel strike on the patch): "
-          + " ".join(f"{PHASE[p]}@{1000 * (t - hs):.0f}" for t, p in seq))
-    side, other = r["side"], r["other"]
-    touch = next(f.t for f in frames if f.t > r["to"] + 0.02 and f.feet[other].in_contact)
-    peak = max((f for f in frames if r["onset"] < f.t < hs + 0.5),
-               key=lambda f: f.feet[side].xdot_s)
-    stop = next(f for f in frames if f.t > peak.t and f.feet[side].xdot_s < 0.1)
-    after = next(f for f in frames if f.t >= touch + 0.02)
-    print(f"  onset {1000 * (r['onset'] - hs):.0f} ms (trailing toe-off "
-          f"{1000 * (r['to'] - hs):.0f} ms); peak slide speed {peak.feet[side].xdot_s:.2f} m/s "
-          f"at {1000 * (peak.t - hs):.0f} ms")
-    print(f"  slide physically stopped (ẋ_s < 0.1 m/s, the heel reached the dry floor) at "
-          f"{1000 * (stop.t - hs):.0f} ms, x_s {stop.feet[side].x_s:.3f} m; truth SLIP_END at "
-          f"{1000 * (float(r['slip']['end']) - hs):.0f} ms (|ẋ_s| < 0.03 m/s for 20 ms)")
-    print(f"  the other foot touches down at {1000 * (touch - hs):.0f} ms; 20 ms later it "
-          f"carries {after.feet[other].normal_force:.0f} N and skids at "
-          f"{after.feet[other].xdot_s:.2f} m/s")
+    for kp in (225.0, None):
+        label = f"step_kp_hip {kp:.0f}" if kp else "default step_kp_hip (900)"
+        print(f"\n3) 1.0 m/s, soap μ_s 0.55 / μ_d 0.1, patch 0.45 m, delay 0.2 s, {label} "
+              "(1 kHz truth)")
+        timeline(slip_trial(1.0, 0.55, 0.1, 0.45, rate=1000.0,
+                            gait={"step_kp_hip": kp} if kp else None))
     ru = resource.getrusage(resource.RUSAGE_SELF)
     with open("/proc/loadavg") as fh:
         load = fh.read().split()[0]
