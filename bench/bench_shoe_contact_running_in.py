@@ -157,11 +157,16 @@ def checks(setup: FingertipSetup, duration: float) -> None:
               zip(run.profiles, run.profile_t, strict=True) if 0.2 < t < t_whole]
     after = [is_double_peak(run.profile_x, p) for p, t in
              zip(run.profiles, run.profile_t, strict=True) if t > t_whole + 1.0]
+    dp = np.array([is_double_peak(run.profile_x, p) for p in run.profiles])
+    tp = run.profile_t
     print("  Fig. 3.6 half of ring slid: " + ", ".join(f"{k} {v:.2f} s" for k, v in onset.items())
           + f", whole patch {t_whole:.2f} s")
     print(f"  Fig. 3.8 double-peaked centre-line profile: "
           f"{100 * np.mean(before) if before else float('nan'):.0f} % before whole slip, "
-          f"{100 * np.mean(after) if after else float('nan'):.0f} % after")
+          f"{100 * np.mean(after) if after else float('nan'):.0f} % after (1 s on); per "
+          "window: " + ", ".join(
+              f"{lo:g}-{hi:g} s {100 * np.mean(dp[(tp > lo) & (tp <= hi)]):.0f} %"
+              for lo, hi in ((2.0, 5.0), (5.0, 10.0), (10.0, 15.0), (15.0, duration))))
 
 
 def identify(duration: float, step_factor: float, fit_e: bool, maxfev: int,

@@ -271,9 +271,9 @@ def is_double_peak(profile_x: FloatArray, profile: FloatArray) -> bool:
 
 
 #: running-in profile (issue 5 session 5, ``bench/bench_shoe_contact_running_in.py``)
-RUNNING_IN_RATIO = 0.6  # λ0: μ_S0 = λ0 μ_S, μ_C0 = λ0 μ_C
-RUNNING_IN_DISTANCE = 4.0e-3  # [m] d_c
-RUNNING_IN_YOUNGS_MODULUS = 4.39e5  # [Pa]
+RUNNING_IN_RATIO = 0.61  # λ0: μ_S0 = λ0 μ_S = 0.464, μ_C0 = λ0 μ_C = 0.348
+RUNNING_IN_DISTANCE = 5.1e-3  # [m] d_c
+RUNNING_IN_YOUNGS_MODULUS = 4.34e5  # [Pa]
 RUNNING_IN_SIGMA1_TOTAL = 557.0  # [N s/m] 2 sqrt(σ0 M), M = 78 g: the hollow specimen
 RUNNING_IN_STEP_FACTOR = 0.047
 
