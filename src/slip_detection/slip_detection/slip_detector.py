@@ -9,9 +9,8 @@ Publishes:
     slip_state     slip_msgs/SlipState, reliable, depth ``queue_depth``: one per accepted
                    LegImu sample (serialized directly by core.slip_state_cdr for the 1 kHz
                    rate; the deep history lets a starved subscriber catch up)
-    /diagnostics   diagnostic_msgs/DiagnosticArray at ~1 Hz (steady clock; stamped with the
-                   node clock): sample rate and time since the last sample (wall time: a
-                   0.1x replay shows 100 Hz), gating rejects, detections, heel strikes, v_x^Hip,
+    /diagnostics   diagnostic_msgs/DiagnosticArray at ~1 Hz (node clock): sample rate, time
+                   since the last sample, gating rejects, detections, heel strikes, v_x^Hip,
                    dropped samples (invalid, duplicate stamp, wrong side), time jumps, gaps,
                    LegImu ``sequence`` gaps (frames lost before the callback).
 
@@ -31,7 +30,6 @@ the low-passed values the indicator uses.
 from __future__ import annotations
 
 import math
-import time
 from typing import Any
 
 from builtin_interfaces.msg import Time
@@ -120,11 +118,9 @@ class SlipDetectorNode(Node):
         self._malformed = 0
         self._last_seq: int | None = None
         self._seq_lost = 0  # LegImu frames missing from the sequence (lost before this node)
-        # arrival times and the diagnostics period on the steady clock, as the diagnostics
-        # timer (a node-clock read per sample cost ~8 % of the callback)
         self._last_rx_ns: int | None = None
         self._period_samples = 0
-        self._last_diag_ns = time.monotonic_ns()
+        self._last_diag_ns = self.get_clock().now().nanoseconds
         deep_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=queue_depth,
                               reliability=ReliabilityPolicy.RELIABLE)
         self._pub_state = self.create_publisher(SlipState, "slip_state", deep_qos)
@@ -170,7 +166,7 @@ class SlipDetectorNode(Node):
 
     # ------------------------------------------------------------------ data path
     def _on_leg_imu(self, data: bytes) -> None:
-        self._last_rx_ns = time.monotonic_ns()
+        self._last_rx_ns = self.get_clock().now().nanoseconds
         try:
             stamp_ns, side, samples, _ = read_leg_imu(data)
         except LegImuCdrError as err:
@@ -226,7 +222,8 @@ class SlipDetectorNode(Node):
 
     # ------------------------------------------------------------------ diagnostics
     def _publish_diagnostics(self) -> None:
-        now_ns = time.monotonic_ns()
+        now = self.get_clock().now()
+        now_ns = now.nanoseconds
         period = max((now_ns - self._last_diag_ns) * 1e-9, 1e-9)
         self._last_diag_ns = now_ns
         rate = self._period_samples / period
@@ -267,7 +264,7 @@ class SlipDetectorNode(Node):
             hardware_id=f"{self.side}_leg",
             values=[KeyValue(key=k, value=v) for k, v in values.items()])
         arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.header.stamp = now.to_msg()
         arr.status = [status]
         self._pub_diag.publish(arr)
 
