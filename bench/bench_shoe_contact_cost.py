@@ -11,6 +11,7 @@ import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import dataclasses
 import time
 from pathlib import Path
 
@@ -18,7 +19,7 @@ import numpy as np
 import yaml
 from shoe_contact.core.beam_spring import QuasiStaticSolver
 from shoe_contact.core.estimator import ContactEstimator, EstimatorConfig, ShoeSample
-from shoe_contact.core.fingertip import FingertipSetup
+from shoe_contact.core.fingertip import FingertipSetup, running_in_setup
 from shoe_contact.core.geometry import spring_stiffness
 from shoe_contact.core.lugre_modal import ModalLugreNetwork
 from shoe_contact.core.synthetic import SyntheticShoe, stance_pressure
@@ -110,7 +111,12 @@ def main() -> None:
             ("verlet scheme (lugre_verlet, compiled, h = 0.75 * 2 / omega_max; converged)",
              FingertipSetup()),
             ("verlet scheme, E = 2e5 Pa reading (softer springs: larger stable step)",
-             FingertipSetup(youngs_modulus=2e5))):
+             FingertipSetup(youngs_modulus=2e5)),
+            ("verlet scheme with the running-in option (Table 3.2 network + the profile's "
+             "RunningIn: the option's own cost)",
+             dataclasses.replace(FingertipSetup(), running_in=running_in_setup().running_in)),
+            ("running_in_setup() at its converged step (factor 0.047, sigma1 557 N s/m: "
+             "8x the steps of the line above)", running_in_setup())):
         vnet, _, _ = setup.build_network()
         sd = np.array([setup.sliding_velocity, 0.0])
         vnet.advance(1.0, sd)
