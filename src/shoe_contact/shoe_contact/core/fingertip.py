@@ -41,6 +41,17 @@ transient (4-6 s) period is 31 % long and their amplitude does not grow from 5 s
 (a constant-parameter network settles within ~1 s), the first needs an unphysical 0.67 kg
 and the second an E whose Hertz radius is 19 mm against r = 10 mm. Not adopted: the
 defaults stay the literal reading.
+
+Session 5 (``bench/bench_shoe_contact_running_in.py``, docs "Session 5"): the growth the
+seed describes (ch. 3.4.2: the amplitude grows with the sliding distance until ~15 s, at a
+constant stick slope) is what its last paragraph blames on constant coefficients. The option
+``running_in`` (``lugre_verlet.RunningIn``) lets μ_S and μ_C of every beam rise with its
+sliding distance, μ_k(d) = μ_k∞ - (μ_k∞ - μ_k0) e^{-d/d_c}. :func:`running_in_setup` is
+identified against both Fig. 3.5(c) cycles: the specimen σ1 (557 N s/m), E = 4.34e5 Pa,
+μ_k0 = 0.61 μ_k∞ and d_c = 5.1 mm give 5.9 N / 0.163 s (4-6 s) and 7.25 N / 0.188 s
+(15-20 s), both within 20 % of 6.5 N / 0.145 s and 8 N / 0.175 s, at a constant 43.4 N/s
+stick slope. It needs step factor 0.047 (1.5-1.9x real time). ``FingertipSetup()`` stays
+the literal reading without running-in.
 """
 
 from __future__ import annotations

@@ -10,6 +10,9 @@ displacement u_i, velocity v_i and bristle deflection z_i (2D), tip mass m, and 
 
 Optionally σ1 falls with the speed, σ1(v) = σ1 exp(-(|v| / v_d)^2) (the dissipative LuGre
 variant of Olsson et al. 1998; ``sigma1_decay_velocity`` = v_d, None = the seed's constant σ1).
+Optionally μ_S and μ_C rise with each beam's sliding distance (running-in, seed ch. 3.4.2,
+:class:`RunningIn`; ``running_in`` = None, the default, is the seed's constant-coefficient
+model and runs the unchanged :func:`_advance_kernel`).
 
 One step h ("kick-drift-kick" with the damping split trapezoidally; c frozen at the mid-step
 speed for the bristle):
