@@ -16,6 +16,7 @@ import math
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
+from slip_detection.core import ekf_kernels
 from slip_detection.core.config import EkfConfig, LegGeometry
 from slip_detection.core.slip_model import FloatArray, outputs, transition
 
@@ -33,8 +34,12 @@ class SlipEKF:
         self._r_diag = np.array([cfg.r_accel**2, cfg.r_velocity**2, cfg.r_position**2])
         self._q_dt = math.nan
         self._q_step = np.zeros((4, 4))
+        self._eye_f = np.eye(4)  # F of an update-only step (dt = 0: the kernel ignores it)
         self._z = np.zeros(3)
-        self._eye = np.eye(4)
+        self._pht = np.zeros((4, 3))  # kernel work arrays (ekf_kernels)
+        self._s_inv = np.zeros((3, 3))
+        self._innovation = np.zeros(3)
+        ekf_kernels.warm_up()
         self.active = False
         self.q1_0 = 0.0
         self.q2_0 = 0.0
@@ -94,13 +99,13 @@ class SlipEKF:
         (a hip-velocity profile over the stance).
         """
         kf = self.kf
+        F = self._eye_f
         if dt > 0.0:
             x_new, F = transition(self.geo, kf.x, w_s, w_t, alpha_s, alpha_t, dt)
             kf.x = x_new
             if dt != self._q_dt:  # the process noise of the usual (constant) step, cached
                 self._q_dt = dt
                 self._q_step = np.diag(self._q_rates * dt)
-            kf.P = F @ kf.P @ F.T + self._q_step
             self.elapsed += dt
         h, H = outputs(
             self.geo, kf.x, w_s, w_t, alpha_s, alpha_t, self.q1_0, self.q2_0, foot_rate,
@@ -108,31 +113,24 @@ class SlipEKF:
         )
         z = self._z
         z[0] = a_hx
-        innovation = z - h
-        P = kf.P
-        PHT = P @ H.T
-        S = H @ PHT + kf.R
-        try:
-            S_inv = np.linalg.inv(S)
-        except np.linalg.LinAlgError:
-            S_inv = None
-        nis = math.inf if S_inv is None else float(innovation @ S_inv @ innovation)
+        # P <- F P F^T + Q, S = H P H^T + R, S^-1, nu = z - h and the NIS, compiled
+        # (ekf_kernels; the numpy reference there)
+        nis, invertible = ekf_kernels.predict_gate(
+            kf.P, F, self._q_step, H, h, z, self._r_diag, dt > 0.0, self._pht, self._s_inv,
+            self._innovation)
         self.last_nis = nis
         if not nis <= self.cfg.gate_chi2:
             if math.isnan(self._reject_since):
                 self._reject_since = self.elapsed
             recovery = self.cfg.gate_recovery_time
-            if (S_inv is None or recovery <= 0.0
+            if (not invertible or recovery <= 0.0
                     or self.elapsed - self._reject_since < recovery - 1e-9):
                 self.rejected += 1
                 return False
             self.recoveries += 1
         self._reject_since = math.nan
         # the update of filterpy's ExtendedKalmanFilter.update (Joseph form), reusing the S^-1
-        # the gate needed instead of recomputing it (cost per sample)
-        K = PHT @ S_inv
-        kf.x = kf.x + K @ innovation
-        I_KH = self._eye - K @ H
-        KR = K * self._r_diag  # K @ R for the diagonal R
-        kf.P = I_KH @ P @ I_KH.T + KR @ K.T
+        # the gate needed instead of recomputing it (cost per sample); x and P in place
+        ekf_kernels.apply_update(kf.x, kf.P, self._pht, self._s_inv, H, self._innovation,
+                                 self._r_diag)
         return True
