@@ -141,7 +141,7 @@ def rokad_side(mode: str, graph: Path, out: Path) -> None:
     from rclpy.executors import ExternalShutdownException
     from rokad_driver.core.protocol import ID_HOST_COMMAND
     from rokad_driver.mock_pair import make_pair
-    from slip_bringup.core.realtime import apply_from_env
+    from slip_bringup.core.realtime import RT_SWITCH_INTERVAL_S, apply_from_env
     from slip_bringup.intra_process import IntraProcessBus
     from slip_bringup.node_utils import make_executor
 
@@ -189,7 +189,9 @@ def rokad_side(mode: str, graph: Path, out: Path) -> None:
         with contextlib.suppress(ExternalShutdownException):
             ex.spin()
 
-    failed = apply_from_env()  # every thread made so far; the spinner inherits it
+    # as a node process of the graph does (node_utils.apply_realtime): a 1 ms GIL interval,
+    # SCHED_FIFO for every thread made so far if asked (the spinner inherits it)
+    failed = apply_from_env(default_interval=RT_SWITCH_INTERVAL_S)
     if failed:
         print(f"rokad side: {failed}", file=sys.stderr, flush=True)
     spinner = threading.Thread(target=spin, daemon=True)

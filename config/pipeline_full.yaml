@@ -19,9 +19,9 @@
 #            shoes run on both cores)
 #   rokad:   rokad_driver + rokad_sim (python-can's virtual bus is in-process)
 # Real time: the control and rokad processes run every thread SCHED_FIFO (rt_priority 40 and
-#   45, the driver above the chain that feeds it) with a 1 ms GIL switch interval, applied
-#   after start-up (slip_bringup.core.realtime); the ingest and contact processes keep normal
-#   scheduling. On a host loaded by other work this keeps the LegImu -> CAN frame latency at
+#   45, the driver above the chain that feeds it), applied after start-up
+#   (slip_bringup.core.realtime); the ingest and contact processes keep normal scheduling;
+#   every node process runs a 1 ms GIL switch interval (Python's default is 5 ms). On a host loaded by other work this keeps the LegImu -> CAN frame latency at
 #   ~1 / 3 ms p50 / p99 (bench/bench_e2e_latency.py). Without CAP_SYS_NICE (or an rtprio
 #   limit) the processes log a warning and run normally; `--no-realtime` turns it off.
 #   the four ingest nodes stay a process each: together they take 12k raw samples/s at 1x,

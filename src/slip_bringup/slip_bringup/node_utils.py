@@ -201,24 +201,23 @@ def spin_node(node: Node, kind: str | None = None) -> None:
 
 
 def apply_realtime(logger: Any) -> None:
-    """Apply the real-time scheduling slip_pipeline asked for (core.realtime).
+    """Apply the scheduling slip_pipeline asked for (core.realtime) and a 1 ms GIL interval.
 
-    Called right before the process spins; logs what was applied, or why it was refused (the
-    node then runs with normal scheduling).
+    Called right before the process spins. The GIL switch interval is 1 ms in every node
+    process (core.realtime.apply_from_env); a SCHED_FIFO request is logged when applied, or
+    with why it was refused (the node then runs with normal scheduling).
     """
     from slip_bringup.core.realtime import (
         PRIORITY_ENV,
-        SWITCH_INTERVAL_ENV,
+        RT_SWITCH_INTERVAL_S,
         apply_from_env,
         fifo_priority,
     )
 
-    if not os.environ.get(PRIORITY_ENV) and not os.environ.get(SWITCH_INTERVAL_ENV):
-        return
-    failed = apply_from_env()
+    failed = apply_from_env(default_interval=RT_SWITCH_INTERVAL_S)
     if failed:
         logger.warning(failed)
-    else:
+    elif os.environ.get(PRIORITY_ENV, "0") not in ("", "0"):
         logger.info(f"real-time: SCHED_FIFO priority {fifo_priority()}, GIL switch interval "
                     f"{1e3 * sys.getswitchinterval():g} ms")
 

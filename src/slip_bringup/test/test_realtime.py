@@ -86,3 +86,15 @@ def test_fifo_reaches_every_thread_of_the_process():
         assert "CAP_SYS_NICE" in lines[0] and "running with normal scheduling" in lines[0]
         assert lines[1].split(" ", 2)[1] == "False"
     assert float(lines[2]) == pytest.approx(0.001)  # the switch interval needs no privilege
+
+
+def test_every_node_process_gets_the_short_switch_interval_unless_told_otherwise():
+    before = sys.getswitchinterval()
+    try:
+        assert realtime.apply_from_env({}, default_interval=0.002) is None
+        assert sys.getswitchinterval() == pytest.approx(0.002)
+        assert realtime.apply_from_env({realtime.SWITCH_INTERVAL_ENV: "0.003"},
+                                       default_interval=0.002) is None
+        assert sys.getswitchinterval() == pytest.approx(0.003)  # the environment wins
+    finally:
+        sys.setswitchinterval(before)

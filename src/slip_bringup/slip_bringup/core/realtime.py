@@ -3,10 +3,11 @@
 On a shared or loaded host the 1 kHz chain's tail latency is set by the scheduler, not by
 the nodes' own cost: a CPU-bound process of the same priority delays a callback by a time
 slice (several ms), and a Python thread that wants the GIL waits up to the interpreter's
-switch interval (5 ms by default) for a busy thread to let it go. ``slip_pipeline launch``
-therefore gives the processes a graph marks ``rt_priority`` (the control chain, the ROKAD
-driver) the SCHED_FIFO policy and a 1 ms switch interval, as real-time robot stacks do for
-their control loops (ros2_control's update thread, for one).
+switch interval (5 ms by default) for a busy thread to let it go. Every SlipGuard node
+process therefore runs a 1 ms switch interval, and ``slip_pipeline launch`` gives the
+processes a graph marks ``rt_priority`` (the control chain, the ROKAD driver) the SCHED_FIFO
+policy, as real-time robot stacks do for their control loops (ros2_control's update thread,
+for one).
 
 The priority is applied by the node process itself, right before it spins, to every thread
 it has then (the DDS, CAN notifier and device threads included); threads made later inherit
@@ -83,14 +84,23 @@ def set_fifo(priority: int, pid: int = 0) -> str | None:
     return None if done else f"SCHED_FIFO priority {priority}: no thread of process {pid} found"
 
 
-def apply_from_env(environ: Mapping[str, str] | None = None) -> str | None:
+def apply_from_env(environ: Mapping[str, str] | None = None,
+                   default_interval: float | None = None) -> str | None:
     """Apply what :func:`realtime_env` asked for to this process; None or the failure.
 
-    Called by a node process right before it spins (slip_bringup.node_utils).
+    Called by a node process right before it spins (slip_bringup.node_utils), with
+    ``default_interval`` = :data:`RT_SWITCH_INTERVAL_S`: every SlipGuard node process runs a
+    1 ms switch interval unless :data:`SWITCH_INTERVAL_ENV` says otherwise, real-time or not.
+    A process with threads (the ROKAD driver's command loop and CAN notifier, a process
+    group's device simulation) otherwise lets a busy thread keep the GIL for up to 5 ms;
+    measured (bench_e2e_latency --mode single, load ~1): LegImu -> CAN frame p99 5.7-49 ms
+    with 5 ms, 2.0-2.4 ms with 1 ms, and 10 % less CPU.
     """
     env = os.environ if environ is None else environ
     problems: list[str] = []
     interval = env.get(SWITCH_INTERVAL_ENV, "")
+    if not interval and default_interval is not None:
+        sys.setswitchinterval(default_interval)
     if interval:
         try:
             value = float(interval)
