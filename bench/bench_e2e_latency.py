@@ -2,6 +2,7 @@
 rokad_driver -> HOST_COMMAND frame on the (virtual) CAN bus, multi- and single-process.
 
     python bench/bench_e2e_latency.py [--mode multi|grouped|single|both|all] [--seconds 5]
+                                      [--rt-priority 40 (as pipeline_full; 0: none)]
 
 Input: the two legs' LegImu frames of a gait_sim trial (bags/demo_slip.mcap, or a trial
 simulated to /tmp on first use), built from its raw IMUs exactly as imu_ingest does (mounting
@@ -220,8 +221,8 @@ def rokad_side(mode: str, graph: Path, out: Path) -> None:
                  frames=np.array(frames_t, dtype=float), cpu=cpu, state=state)
 
 
-def child_cpu(pid: int) -> float:
-    """User + system CPU [s] of a process and all its descendants (from /proc)."""
+def _tree(pid: int) -> tuple[list[int], dict[int, float]]:
+    """A process and all its descendants, and every process's user + system CPU [s]."""
     tick = os.sysconf("SC_CLK_TCK")
     parent: dict[int, int] = {}
     cpu: dict[int, float] = {}
@@ -231,12 +232,30 @@ def child_cpu(pid: int) -> float:
                 f = (d / "stat").read_text().rsplit(")", 1)[1].split()
                 parent[int(d.name)] = int(f[1])
                 cpu[int(d.name)] = (int(f[11]) + int(f[12])) / tick
-    total, todo = 0.0, [pid]
+    out, todo = [], [pid]
     while todo:
         p = todo.pop()
-        total += cpu.get(p, 0.0)
+        out.append(p)
         todo += [c for c, pp in parent.items() if pp == p]
-    return total
+    return out, cpu
+
+
+def child_cpu(pid: int) -> float:
+    """User + system CPU [s] of a process and all its descendants (from /proc)."""
+    pids, cpu = _tree(pid)
+    return sum(cpu.get(p, 0.0) for p in pids)
+
+
+def fifo_priorities(pid: int) -> set[int]:
+    """SCHED_FIFO priorities (0: not FIFO) of the busy threads of a process tree."""
+    out: set[int] = set()
+    for p in _tree(pid)[0]:
+        for task in Path(f"/proc/{p}/task").glob("*"):
+            with contextlib.suppress(OSError):
+                t = int(task.name)
+                out.add(os.sched_getparam(t).sched_priority
+                        if os.sched_getscheduler(t) == os.SCHED_FIFO else 0)
+    return out
 
 
 def renice(pid: int, nice: int) -> None:
@@ -311,6 +330,8 @@ def run(mode: str, bag: Path, seconds: float, rate: float = 1000.0,
                 raise RuntimeError("graph did not come up in 120 s")
             time.sleep(0.2)
         time.sleep(1.0)
+        policy = {"graph": sorted(fifo_priorities(proc.pid)) if proc else [],
+                  "rokad": sorted(fifo_priorities(side.pid))}  # what the processes really run
         if nice:  # every process and thread of the chain, this one included
             for pid in [os.getpid(), side.pid] + ([proc.pid] if proc else []):
                 renice(pid, nice)
@@ -364,7 +385,7 @@ def run(mode: str, bag: Path, seconds: float, rate: float = 1000.0,
     return {"mode": mode, "sent": n, "commands": len(to_drv), "to_driver": to_drv,
             "to_can": to_can, "late": late, "rate": rate, "load": os.getloadavg(),
             "cpu": cpu, "wall": wall, "state": str(seen["state"]), "nice": nice,
-            "rt": rt_priority}
+            "rt": rt_priority, "policy": policy}
 
 
 def show(r: dict[str, Any]) -> None:
@@ -376,7 +397,8 @@ def show(r: dict[str, Any]) -> None:
     la = ", ".join(f"{x:.1f}" for x in r["load"])
     cpu = ", ".join(f"{k} {v:.1f} s ({100 * v / r['wall']:.0f} %)" for k, v in r["cpu"].items())
     nice = f" (nice {r['nice']})" if r["nice"] else ""
-    nice += (f" (SCHED_FIFO {r['rt']}, rokad {min(99, r['rt'] + 5)}, 1 ms GIL interval)"
+    pol = ", ".join(f"{k} {'/'.join(map(str, v))}" for k, v in r["policy"].items() if v)
+    nice += (f" (rt_priority {r['rt']}; SCHED_FIFO priorities of the threads: {pol})"
              if r["rt"] else "")
     print(f"== {r['mode']}{nice}: {r['sent']} LegImu per leg at {r['rate']:.0f} Hz, "
           f"{r['commands']} AssistCommands reached the driver, {r['late']} publishes >5 ms late;"
@@ -401,11 +423,11 @@ def main() -> None:
     ap.add_argument("--nice", type=int, default=0,
                     help="nice value for every process of the chain (e.g. -10: the chain gets "
                     "the CPU it needs on a shared machine; needs CAP_SYS_NICE)")
-    ap.add_argument("--rt-priority", type=int, default=0, metavar="N",
+    ap.add_argument("--rt-priority", type=int, default=40, metavar="N",
                     help="SCHED_FIFO priority of the chain's processes (rt_priority in the "
-                    "generated graph, as config/pipeline_full.yaml sets 40), rokad side N+5, "
-                    "with a 1 ms GIL switch interval (slip_bringup.core.realtime); the source "
-                    "keeps normal scheduling; default 0: none")
+                    "generated graph; default 40, as config/pipeline_full.yaml ships), rokad "
+                    "side N+5 (slip_bringup.core.realtime; the line printed says what the "
+                    "threads really got); the source keeps normal scheduling; 0: none")
     ap.add_argument("--role", default="main", help=argparse.SUPPRESS)
     ap.add_argument("--graph", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--out", default=None, help=argparse.SUPPRESS)
