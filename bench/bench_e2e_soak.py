@@ -409,7 +409,7 @@ def full_graph_soak(args: argparse.Namespace) -> None:
     from rosgraph_msgs.msg import Clock
     from slip_bringup.core.graph import load_graph
     from slip_bringup.node_utils import make_executor
-    from slip_bringup.slip_pipeline import set_priority
+    from slip_bringup.slip_pipeline import group_priority, set_priority
 
     from slip_msgs.msg import AssistCommand, RokadState
     from slip_msgs.srv import RokadRequest
@@ -613,8 +613,10 @@ def full_graph_soak(args: argparse.Namespace) -> None:
             # both players start at the same wall time: the chains share the bag's time line
             start_at = f"{time.time() + 20.0:.3f}"
             player_label = "replay A (imu + detectors + balance)"
+            # the control chain at the SCHED_FIFO priority pipeline_full gives its process
+            rt = group_priority([n for n in load_graph(graph).nodes if n.label in chain_a])
             command = [*replay, "--only", ",".join(chain_a), "--start-at", start_at,
-                       "--wait-for", "/rokad/assist_command=1"]
+                       "--wait-for", "/rokad/assist_command=1", "--rt-priority", str(rt)]
             play_b = subprocess.Popen(
                 [*replay, "--only", ",".join(chain_b), "--start-at", start_at, "--no-clock-out",
                  *(f"--wait-for=/{s}/contact_patch=1" for s in SIDES)], env=env,

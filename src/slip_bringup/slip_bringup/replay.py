@@ -233,7 +233,7 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
            wait_for: dict[str, int] | None = None, wait_timeout: float = 30.0,
            arm: bool = False, linger: float = 0.0, clock_out: bool = True,
            start_at: float | None = None, executor_kind: str = "events",
-           log: Any = None) -> ReplayResult:
+           rt_priority: int = 0, log: Any = None) -> ReplayResult:
     """Replay ``bag`` through ``graph`` composed in this process; record to ``out``.
 
     Args:
@@ -262,6 +262,9 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
         start_at: start playing at this UNIX time [s] (players of one bag in several
             processes then share the bag's time line to within the scheduling jitter).
         executor_kind: make_executor's kind for the nodes' services and steady timers.
+        rt_priority: SCHED_FIFO priority of this process's threads once playing starts
+            (slip_bringup.core.realtime; 0: none); a paced replay only, standing in for the
+            live process of nodes a graph gives ``rt_priority``.
         log: a ``callable(str)`` for progress lines (None: quiet).
 
     Raises:
@@ -276,11 +279,15 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
     from rclpy.task import Future
     from rosgraph_msgs.msg import Clock as ClockMsg
 
+    from slip_bringup.core.realtime import set_fifo
     from slip_bringup.node_utils import make_executor, profiled
     from slip_bringup.slip_pipeline import create_nodes
 
     if loop and duration is None:
         raise ReplayError("--loop needs a --duration (bag seconds) to stop")
+    if rt_priority and rate is None:
+        raise ReplayError("--rt-priority needs a paced replay (--rate): as fast as possible "
+                          "at SCHED_FIFO, the replay would take a whole core from the host")
     try:
         reader = BagReader(bag)
     except (BagError, OSError) as err:
@@ -361,6 +368,10 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
         if start_at is not None:  # several players of one bag start together
             while time.time() < start_at and not stop.requested:
                 executor.spin_once(min(0.05, max(0.0, start_at - time.time())))
+        if rt_priority:  # every thread made so far (DDS, the nodes' own); later ones inherit
+            failed = set_fifo(rt_priority)
+            if log:
+                log(failed or f"real-time: SCHED_FIFO priority {rt_priority}")
         if log:
             log(f"replaying {bag.name} ({(reader.end_ns - reader.start_ns) / NS_PER_S:.2f} s, "
                 f"{len(topics)} topics) through {len(nodes) - 1} nodes in one process, "

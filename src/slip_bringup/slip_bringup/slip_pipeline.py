@@ -389,7 +389,8 @@ def cmd_replay(graph: Graph, overrides: dict[str, Path], ns: argparse.Namespace)
         result = replay(graph, overrides, ns.bag, ns.out, rate=ns.rate, loop=ns.loop,
                         duration=ns.duration, clock_period=ns.clock_period,
                         wait_for=wait_for, arm=ns.arm, linger=ns.linger,
-                        clock_out=not ns.no_clock_out, start_at=ns.start_at, log=_log)
+                        clock_out=not ns.no_clock_out, start_at=ns.start_at,
+                        rt_priority=ns.rt_priority, log=_log)
     except (ReplayError, ValueError) as err:
         raise PipelineError(str(err)) from err
     _log(f"replayed {result.bag_duration_s:.2f} s of bag"
@@ -488,6 +489,9 @@ def main(argv: list[str] | None = None) -> None:
     p_replay.add_argument("--start-at", type=float, default=None, metavar="UNIX_S",
                           help="start playing at this UNIX time (players of one bag in several "
                           "processes start together)")
+    p_replay.add_argument("--rt-priority", type=_priority, default=0, metavar="N",
+                          help="SCHED_FIFO priority of this process once playing (a paced "
+                          "replay standing in for a live real-time process; default 0: none)")
     p_replay.add_argument("--clock-period", type=float, default=1e-2,
                           help="/clock granularity [s of bag time] (default 0.01)")
     p_show = sub.add_parser("show", help="print the command line of every node")

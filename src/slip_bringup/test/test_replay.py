@@ -110,6 +110,20 @@ def test_bad_requests_name_the_fix(tmp_path, ros_env):
     none = subprocess.run(["slip_pipeline", "replay", str(g), str(empty)], env=ros_env,
                           capture_output=True, text=True, timeout=60)
     assert none.returncode != 0 and "none of the topics" in none.stderr
+    fast_rt = subprocess.run(["slip_pipeline", "replay", str(g), str(BAG), "--rt-priority", "5"],
+                             env=ros_env, capture_output=True, text=True, timeout=60)
+    assert fast_rt.returncode != 0 and "--rt-priority needs a paced replay" in fast_rt.stderr
+
+
+def test_a_paced_replay_can_run_at_a_real_time_priority(tmp_path, ros_env):
+    import os
+
+    can_fifo = subprocess.run(["python3", "-c", "import os; os.sched_setscheduler(0, "
+                               "os.SCHED_FIFO, os.sched_param(1))"]).returncode == 0
+    bag = short_bag(tmp_path, 0.5)
+    proc = run([graph(tmp_path), bag, "--rate", "1", "--rt-priority", "6"], ros_env)
+    assert ("real-time: SCHED_FIFO priority 6" if can_fifo else "CAP_SYS_NICE") in proc.stderr
+    assert os.sched_getscheduler(0) != os.SCHED_FIFO  # the caller keeps its own policy
 
 
 def test_ros_clock_timers_of_sim_time_nodes_are_taken_over(ros_context):
