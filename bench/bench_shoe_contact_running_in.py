@@ -94,12 +94,16 @@ def objective(tr: Window | None, ss: Window | None) -> float:
 
 
 def candidate(ratio: float, distance: float, youngs_modulus: float,
-              step_factor: float) -> FingertipSetup:
-    """The specimen-σ1 network with proportional running-in (λ0, d_c) at E."""
+              step_factor: float, implicit_friction: bool = False) -> FingertipSetup:
+    """The specimen-σ1 network with proportional running-in (λ0, d_c) at E.
+
+    ``implicit_friction``: the locally implicit friction kicks (session 5b); False: the
+    explicit-damping kicks the session-5 identification used.
+    """
     base = FingertipSetup()
     return dataclasses.replace(
         base, youngs_modulus=youngs_modulus, sigma1_total=SIGMA1_SPECIMEN,
-        step_factor=step_factor,
+        step_factor=step_factor, implicit_friction=implicit_friction,
         running_in=RunningIn(ratio * base.mu_s, ratio * base.mu_c, distance))
 
 
@@ -129,8 +133,11 @@ def checks(setup: FingertipSetup, duration: float) -> None:
     label = ("no running-in" if ri is None else
              f"running-in mu_S0 {ri.mu_s0:.3f} / mu_C0 {ri.mu_c0:.3f}, d_c {1e3 * ri.distance:.2f}"
              " mm")
-    print(f"  E {setup.youngs_modulus:.3g} Pa, sigma1 {setup.sigma1_total} N s/m, {label}, step "
-          f"factor {setup.step_factor}: {duration:g} s in {run.cpu_seconds:.1f} s CPU / "
+    scheme = ("locally implicit friction kicks" if setup.implicit_friction else
+              "explicit-damping kicks")
+    print(f"  E {setup.youngs_modulus:.3g} Pa, sigma1 {setup.sigma1_total} N s/m, {label}, "
+          f"{scheme}, step factor {setup.step_factor}: {duration:g} s in "
+          f"{run.cpu_seconds:.1f} s CPU / "
           f"{wall:.1f} s wall ({duration / run.cpu_seconds:.1f}x real time by CPU), load "
           f"{os.getloadavg()[0]:.2f}")
     print(f"  transient 4-6 s : {_fmt(tr, SEED_TR)}")
@@ -170,7 +177,8 @@ def checks(setup: FingertipSetup, duration: float) -> None:
 
 
 def identify(duration: float, step_factor: float, fit_e: bool, maxfev: int,
-             start: tuple[float, float, float]) -> tuple[float, float, float]:
+             start: tuple[float, float, float],
+             implicit_friction: bool = False) -> tuple[float, float, float]:
     """Nelder-Mead in (logit λ0, log d_c[, log E]) on both figures; returns (λ0, d_c, E)."""
     t0 = time.process_time()
     cache: dict[tuple[float, ...], float] = {}
@@ -183,7 +191,8 @@ def identify(duration: float, step_factor: float, fit_e: bool, maxfev: int,
         key = tuple(round(float(v), 4) for v in x)
         if key not in cache:
             lam, dc, e = unpack(x)
-            _, tr, ss = evaluate(candidate(lam, dc, e, step_factor), duration)
+            _, tr, ss = evaluate(candidate(lam, dc, e, step_factor, implicit_friction),
+                                 duration)
             cache[key] = objective(tr, ss)
             print(f"    lambda0 {lam:.3f}  d_c {1e3 * dc:6.2f} mm  E {e:9.3g} Pa  TR "
                   f"{_fmt(tr, SEED_TR)[:15]}  SS {_fmt(ss, SEED_SS)[:15]}  J {cache[key]:.4f}",
@@ -213,8 +222,10 @@ def identify(duration: float, step_factor: float, fit_e: bool, maxfev: int,
 
 
 def step_convergence(setup: FingertipSetup, duration: float) -> None:
-    """The profile's two windows at several step factors."""
-    for sf in (0.19, 0.094, 0.047, 0.0235):
+    """The profile's two windows at several step factors (of its scheme)."""
+    factors = ((0.75, 0.375, 0.28, 0.19, 0.094, 0.047) if setup.implicit_friction else
+               (0.19, 0.094, 0.047, 0.0235))
+    for sf in factors:
         s = dataclasses.replace(setup, step_factor=sf)
         run, tr, ss = evaluate(s, duration)
         print(f"  step factor {sf}: TR {_fmt(tr, SEED_TR)}\n{'':20s}SS {_fmt(ss, SEED_SS)}\n"
@@ -226,7 +237,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--step-factor", type=float, default=None,
-                    help="default: the profile's (0.047)")
+                    help="default: the profile's (0.19; 0.047 with --explicit-damping)")
+    ap.add_argument("--explicit-damping", action="store_true",
+                    help="the session-5 explicit-damping kicks (default: the locally implicit "
+                         "friction kicks of session 5b)")
     ap.add_argument("--maxfev", type=int, default=40)
     ap.add_argument("--identify", action="store_true", help="Nelder-Mead on both figures")
     ap.add_argument("--fit-e", action="store_true", help="with --identify: fit E as well")
@@ -237,19 +251,20 @@ def main() -> None:
     ap.add_argument("--no-running-in", action="store_true",
                     help="the checks of the profile's network without running-in")
     args = ap.parse_args()
-    prof = running_in_setup()
+    prof = running_in_setup(explicit_damping=args.explicit_damping)
+    implicit = not args.explicit_damping
     sf = prof.step_factor if args.step_factor is None else args.step_factor
     print(f"fingertip running-in (seed TR {SEED_TR[0]} N / {SEED_TR[1]} s in "
           f"{TR_WINDOW[0]:g}-{TR_WINDOW[1]:g} s, SS {SEED_SS[0]} N / {SEED_SS[1]} s in "
           f"{SS_WINDOW[0]:g}-{SS_WINDOW[1]:g} s); load {os.getloadavg()[0]:.2f}")
     if args.identify:
         lam, dc, e = identify(args.duration, sf, args.fit_e, args.maxfev,
-                              (args.start[0], args.start[1], args.start[2]))
-        checks(candidate(lam, dc, e, sf), args.duration)
+                              (args.start[0], args.start[1], args.start[2]), implicit)
+        checks(candidate(lam, dc, e, sf, implicit), args.duration)
         return
     if args.check is not None:
         e = args.check[2] if len(args.check) > 2 else E_SESSION4
-        checks(candidate(args.check[0], args.check[1], e, sf), args.duration)
+        checks(candidate(args.check[0], args.check[1], e, sf, implicit), args.duration)
         return
     prof = dataclasses.replace(prof, step_factor=sf)
     if args.steps:

@@ -52,6 +52,12 @@ identified against both Fig. 3.5(c) cycles: the specimen σ1 (557 N s/m), E = 4.
 (15-20 s), both within 20 % of 6.5 N / 0.145 s and 8 N / 0.175 s, at a constant 43.4 N/s
 stick slope. It needs step factor 0.047 (1.5-1.9x real time). ``FingertipSetup()`` stays
 the literal reading without running-in.
+
+Session 5b: the profile now runs the locally implicit friction kicks
+(``lugre_verlet``, "Locally implicit friction"; ``implicit_friction``) at step factor 0.19:
+~3x real time instead of 1.5-1.9x, cycles within ~4 % of the small-step reference. The
+10x target is not reached for this set: the slip avalanche at the end of every cycle needs
+h <~ 1.3e-5 s (docs "Session 5b").
 """
 
 from __future__ import annotations
@@ -107,6 +113,9 @@ class FingertipSetup:
     #: 3.4.2, last paragraph; ``lugre_verlet.RunningIn``); None: constant (the seed's model).
     #: Verlet scheme only.
     running_in: RunningIn | None = None
+    #: verlet scheme with the locally implicit friction kicks (``VerletLugreNetwork``
+    #: ``implicit_friction``, docs "Session 5b"); False: the explicit-damping kicks
+    implicit_friction: bool = False
 
     def grid(self) -> BeamGrid:
         """Beams of the circular patch."""
@@ -146,16 +155,19 @@ class FingertipSetup:
         """The network of ``scheme`` at rest and the beam centres x, y."""
         net, x, y = self.build()
         if self.scheme == "exponential":
-            if self.sigma1_decay_velocity is not None or self.running_in is not None:
+            if (self.sigma1_decay_velocity is not None or self.running_in is not None
+                    or self.implicit_friction):
                 raise ModelParameterError(
-                    "sigma1_decay_velocity and running_in need scheme 'verlet'")
+                    "sigma1_decay_velocity, running_in and implicit_friction need scheme "
+                    "'verlet'")
             return net, x, y
         if self.scheme != "verlet":
             raise ModelParameterError(
                 f"scheme must be 'verlet' or 'exponential', got {self.scheme!r}")
         return (VerletLugreNetwork(net.K, net.p, net.f_z, step_factor=self.step_factor,
                                    sigma1_decay_velocity=self.sigma1_decay_velocity,
-                                   running_in=self.running_in), x, y)
+                                   running_in=self.running_in,
+                                   implicit_friction=self.implicit_friction), x, y)
 
 
 @dataclass
@@ -286,21 +298,29 @@ RUNNING_IN_RATIO = 0.61  # λ0: μ_S0 = λ0 μ_S = 0.464, μ_C0 = λ0 μ_C = 0.3
 RUNNING_IN_DISTANCE = 5.1e-3  # [m] d_c
 RUNNING_IN_YOUNGS_MODULUS = 4.34e5  # [Pa]
 RUNNING_IN_SIGMA1_TOTAL = 557.0  # [N s/m] 2 sqrt(σ0 M), M = 78 g: the hollow specimen
-RUNNING_IN_STEP_FACTOR = 0.047
+#: step factor of the profile: the locally implicit friction kicks (``implicit_friction``,
+#: session 5b) at 0.19 agree with the session-5 explicit-damping kicks at 0.047 within ~4 %
+#: at 4x fewer steps; the explicit-damping kicks need 0.047 (``RUNNING_IN_EXPLICIT_STEP_FACTOR``)
+RUNNING_IN_STEP_FACTOR = 0.19
+RUNNING_IN_EXPLICIT_STEP_FACTOR = 0.047
 
 
-def running_in_setup() -> FingertipSetup:
+def running_in_setup(explicit_damping: bool = False) -> FingertipSetup:
     """The fingertip with running-in friction identified against both Fig. 3.5(c) cycles.
 
     Table 3.1/3.2 as read (module docstring) except the two open values and the option:
     σ1 = 2 sqrt(σ0 M) with M the hollow specimen cap (session 4), E identified, and μ_S, μ_C
     rising with each beam's sliding distance from λ0 of their Table 3.1 values (``RunningIn``).
-    Its cycles need the small step (``RUNNING_IN_STEP_FACTOR``); docs/shoe_contact.md,
-    "Session 5".
+    Integrated with the locally implicit friction kicks (``implicit_friction``, session 5b)
+    at ``RUNNING_IN_STEP_FACTOR``; ``explicit_damping=True`` gives the session-5 set (the
+    explicit-damping kicks at their converged ``RUNNING_IN_EXPLICIT_STEP_FACTOR``, the
+    identification's integrator). docs/shoe_contact.md, "Session 5" and "Session 5b".
     """
     base = FingertipSetup()
     return FingertipSetup(
         youngs_modulus=RUNNING_IN_YOUNGS_MODULUS, sigma1_total=RUNNING_IN_SIGMA1_TOTAL,
-        step_factor=RUNNING_IN_STEP_FACTOR,
+        step_factor=(RUNNING_IN_EXPLICIT_STEP_FACTOR if explicit_damping
+                     else RUNNING_IN_STEP_FACTOR),
+        implicit_friction=not explicit_damping,
         running_in=RunningIn(RUNNING_IN_RATIO * base.mu_s, RUNNING_IN_RATIO * base.mu_c,
                              RUNNING_IN_DISTANCE))

@@ -45,6 +45,45 @@ dt 4 / 2 / 1 µs), because the stiff linear damping σ1 (σ1/m = 2.3e4 1/s) was 
 the old velocity. With the trapezoidal damping and the mid-step rate the same cycle is
 converged at h = 2.4e-5 s (docs/shoe_contact.md, "Compiled integrator").
 
+Locally implicit friction (``implicit_friction=True``, issue 5 s5b; the running-in profile
+``fingertip.running_in_setup()`` uses it). Why the scheme above needs small steps with a
+heavy σ1 on a light tip (σ1/m = 7.6e4 1/s for the profile): in the kicks the damping
+(σ1 + σ2) v is implicit but the bristle-rate term -σ1 c(v) z is frozen (c at the start of
+the first kick, at c* in the end kick). In sliding c z ≈ v, so the frozen term cancels most
+of the implicit damping, and what is left acts as an extra tip inertia of ~h σ1 / 2 (at
+step factor 0.19 that is about the tip mass itself: the fingertip period came out 26 % long;
+the explicit half kick also caps h at m / (σ1 + σ2)). The remedy is to take the whole local
+friction law implicitly, with its exact speed dependence, in both half kicks:
+
+1. m (v* - v) = h/2 (F_s(u, s) - f_f(v*, z)), f_f(v, z) = σ0 z + (σ1 + σ2) v - σ1 c(|v|) z
+   (implicit Euler half kick; F_s and z at the start)
+2. u' = u + h v*, z' = e^{-c* h} z + (1 - e^{-c* h}) / c* v* with c* = c(|v*|), s' = s + h ṡ
+3. m (v' - v*) = h/2 (F_s(u', s') - f_f(v', z'))                (implicit Euler half kick)
+
+Implicit: the damping σ1, σ2 and the speed-dependent bristle rate c(|v|) (the stiff, local
+terms: their rate σ1/m is far above the stick-slip dynamics). Explicit: the springs k_b, K
+(coupled, stiffness-limited as before: one K u per step, no linear solve) and the bristle
+stiffness σ0 (through z, advanced exactly for the frozen c* in the drift). Each kick is
+per beam: A v - β c(|v|) z = b with A = m + h (σ1 + σ2) / 2, β = h σ1 / 2,
+b = m v_start + h/2 (F_s - σ0 z); for a given speed ρ it is linear (v = (b + β c(ρ) z) / A),
+so it reduces to one scalar root ρ = |b + β c(ρ) z| / A, found by Newton
+(:func:`_local_kicks`). The friction impulse of a step is the momentum the two kicks
+exchange, h/2 (f_f(v*, z) + f_f(v', z')) = h/2 (F_s + F_s') - m (v' - v).
+
+Step chooser: the cap m / (σ1 + σ2) is gone (the damping is implicit). The explicit springs
+and σ0 keep h = step_factor * 2 / ω_max, ω_max^2 = (k_b + σ0 + λ_max(K)) / m (the bound of
+an undamped sliding tip). New: :func:`implicit_step_cap`, h <= m / (σ1 (κ_max - 1) - σ2),
+half the bound 2 m / (σ1 (κ_max - 1) - σ2) under which the local kick has a single root
+(κ_max: the largest speed slope of the bristle term, :func:`local_kick_gain`; 2.6e-5 s for
+the profile, step factor 0.4). In the limit m -> 0 the kicks slave v to the quasi-static
+velocity and the scheme is explicit Euler in (u, z): first order there, second order
+(Verlet) for the undamped springs. Accuracy, not stability, then sets the step (measured,
+docs/shoe_contact.md "Session 5b"): each stick-slip cycle ends in a ~1.5 ms slip avalanche
+with tip speeds up to ~0.3 m/s (330 ṡ); the profile's cycles agree with the small-step
+reference within ~4 % at step factor 0.19 (h = 1.2e-5 s) and are 20-30 % off at 0.28-0.75.
+:func:`advance_reference_implicit` is the numpy formulation (root by bisection to
+convergence); :func:`_advance_kernel_implicit` the compiled one.
+
 :func:`advance_reference` is the numpy formulation (vectorized, K applied as a sparse matrix);
 :func:`_advance_kernel` computes the same steps with scalar loops that numba compiles
 (``@numba.njit(cache=True, fastmath=True, error_model="numpy")``) into vectorised per-beam
@@ -335,6 +374,132 @@ def _advance_kernel_running_in(u: FloatArray, v: FloatArray, z: FloatArray, s: F
             impulse[1, b] += hh * (kz * z[1, b] + kv * vy)
 
 
+#: Newton iterations of every local implicit kick (:func:`_local_kicks`), started from the
+#: previous speed; the reference solves to convergence, the kernel agrees with it to ~1e-12
+#: on a fast drag (test). Passed as an argument (a global would be frozen into numba's cache)
+LOCAL_NEWTON_ITERATIONS = 3
+
+
+@_njit
+def _local_kicks(bv: FloatArray, z: FloatArray, rho: FloatArray, a_m: float, beta: float,
+                 s0_fz: FloatArray, muc: FloatArray, dmu: FloatArray, inv_vs2: float,
+                 v: FloatArray, iterations: int) -> None:
+    """Solve A v_i - β c_i(|v_i|) z_i = b_i for the tip velocity of every beam (implicit kick).
+
+    c(ρ) = σ0 ρ / (f_z g(ρ)), g(ρ) = μ_C + (μ_S - μ_C) e^{-(ρ/v_s)^2} (α = 2). For a given
+    speed ρ = |v| the equation is linear, v = w(ρ) / A with w = b + β c(ρ) z, so it reduces
+    to the scalar φ(ρ) = A ρ - |w(ρ)| = 0, solved by Newton from the start-of-kick speed
+    ``rho`` (overwritten with the root; φ(0) = -|b| <= 0; φ' >= A - β κ_max > 0 under the
+    step cap of :func:`implicit_step_cap`, so the root is unique). ``bv``, ``z``, ``v`` are
+    (2, N) rows. Fixed iteration count (``iterations``), the beam loop innermost: LLVM
+    vectorises it.
+    """
+    n = rho.shape[0]
+    for _ in range(iterations):
+        for b in range(n):
+            r = rho[b]
+            e = _exp_neg(r * r * inv_vs2)
+            g = muc[b] + dmu[b] * e
+            ig = 1.0 / g
+            c = s0_fz[b] * r * ig
+            # dc/dρ = σ0/f_z (g - ρ g') / g^2, g' = -2 ρ/v_s^2 (μ_S - μ_C) e^{-(ρ/v_s)^2}
+            dc = s0_fz[b] * (g + 2.0 * r * r * inv_vs2 * dmu[b] * e) * ig * ig
+            zx = z[0, b]
+            zy = z[1, b]
+            wx = bv[0, b] + beta * c * zx
+            wy = bv[1, b] + beta * c * zy
+            wn = math.sqrt(wx * wx + wy * wy)
+            dphi = a_m - beta * dc * (wx * zx + wy * zy) / max(wn, 1e-300)
+            rho[b] = max(r - (a_m * r - wn) / max(dphi, 0.05 * a_m), 0.0)
+    inv_a = 1.0 / a_m
+    for b in range(n):
+        r = rho[b]
+        c = s0_fz[b] * r / (muc[b] + dmu[b] * _exp_neg(r * r * inv_vs2))
+        v[0, b] = (bv[0, b] + beta * c * z[0, b]) * inv_a
+        v[1, b] = (bv[1, b] + beta * c * z[1, b]) * inv_a
+
+
+@_njit
+def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
+                             s_dot: FloatArray, h: float, steps: int, ei: IntArray,
+                             ej: IntArray, ec: FloatArray, rd: FloatArray, f_z: FloatArray,
+                             params: FloatArray, impulse: FloatArray, dist: FloatArray,
+                             run_in: FloatArray, iterations: int) -> None:
+    """``steps`` steps of the locally implicit friction kicks, in place.
+
+    :class:`VerletLugreNetwork` with ``implicit_friction=True``; arguments as
+    :func:`_advance_kernel_running_in` (constant coefficients: ``run_in`` = [μ_S, μ_C, 0],
+    ``dist`` then only accumulates) and ``iterations``, the Newton iterations of every kick.
+
+    Per step: implicit half kick (:func:`_local_kicks`, spring force and bristle z at the
+    start), drift u' = u + h v*, z' exact for c(|v*|) frozen, s' = s + h ṡ; spring force at
+    u'; implicit half kick at (F_s(u'), z'). Friction impulse h/2 (f_f(v*, z) + f_f(v', z')),
+    the momentum actually exchanged in the two kicks.
+    """
+    m, k_b, s0, s1, s2 = params[0], params[1], params[2], params[3], params[4]
+    mu_s, mu_c, v_s = params[5], params[6], params[7]
+    mu_s0, mu_c0, inv_dc = run_in[0], run_in[1], run_in[2]
+    n = f_z.shape[0]
+    hh = 0.5 * h
+    a_m = m + hh * (s1 + s2)  # A = m + h/2 (σ1 + σ2)
+    beta = hh * s1  # β = h/2 σ1
+    inv_vs2 = 1.0 / (v_s * v_s)
+    s0_fz = np.empty(n)
+    for b in range(n):
+        s0_fz[b] = s0 / f_z[b]
+    fs = np.empty((2, n))
+    bv = np.empty((2, n))
+    vn = np.empty((2, n))
+    rho = np.empty(n)
+    muc = np.empty(n)
+    dmu = np.empty(n)
+    _spring_force(u, s[0], s[1], k_b, ei, ej, ec, rd, fs)
+    for _ in range(steps):
+        for b in range(n):
+            # (running-in) μ_S(d), μ_C(d) frozen over the step at the start-of-step distance
+            w = _exp_neg(dist[b] * inv_dc)
+            mc = mu_c - (mu_c - mu_c0) * w
+            muc[b] = mc
+            dmu[b] = (mu_s - (mu_s - mu_s0) * w) - mc
+            bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
+            bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
+            rho[b] = math.sqrt(v[0, b] * v[0, b] + v[1, b] * v[1, b])
+        _local_kicks(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, iterations)
+        for b in range(n):
+            vx = vn[0, b]
+            vy = vn[1, b]
+            # friction of this kick, f_f(v*, z) = F_s - 2 m (v* - v) / h: its impulse h/2 f_f
+            impulse[0, b] += hh * fs[0, b] - m * (vx - v[0, b])
+            impulse[1, b] += hh * fs[1, b] - m * (vy - v[1, b])
+            v[0, b] = vx
+            v[1, b] = vy
+            q = vx * vx + vy * vy
+            sp_ = math.sqrt(q)
+            c = s0_fz[b] * sp_ / (muc[b] + dmu[b] * _exp_neg(q * inv_vs2))
+            dist[b] += h * sp_
+            ch = c * h
+            a = _exp_neg(ch)
+            phi = h * (1.0 - 0.5 * ch + ch * ch * (1.0 / 6.0)) if ch < 1e-3 else (
+                (1.0 - a) / max(c, 1e-300))
+            u[0, b] += h * vx
+            u[1, b] += h * vy
+            z[0, b] = a * z[0, b] + phi * vx
+            z[1, b] = a * z[1, b] + phi * vy
+            rho[b] = sp_
+        s[0] += h * s_dot[0]
+        s[1] += h * s_dot[1]
+        _spring_force(u, s[0], s[1], k_b, ei, ej, ec, rd, fs)
+        for b in range(n):
+            bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
+            bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
+        _local_kicks(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, iterations)
+        for b in range(n):
+            impulse[0, b] += hh * fs[0, b] - m * (vn[0, b] - v[0, b])
+            impulse[1, b] += hh * fs[1, b] - m * (vn[1, b] - v[1, b])
+            v[0, b] = vn[0, b]
+            v[1, b] = vn[1, b]
+
+
 @dataclass(frozen=True)
 class RunningIn:
     """Friction coefficients that rise (or fall) with the sliding distance: running-in.
@@ -449,6 +614,111 @@ def advance_reference(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray
         impulse += 0.5 * h * (f_a + kz * z + kv * v)
 
 
+def local_kick_gain(ratio: float, alpha: float = 2.0) -> float:
+    """κ_max = max_ρ μ_S (g - ρ g') / g^2 for g = μ_C + (μ_S - μ_C) e^{-(ρ/v_s)^α}.
+
+    Depends on ``ratio`` = μ_S / μ_C only (scale-free in μ and v_s). It bounds the speed
+    derivative of the bristle term c(ρ) |z| for |z| <= μ_S f_z / σ0: d(c |z|)/dρ <= κ_max.
+    """
+    x = np.linspace(0.0, 6.0, 6001)
+    mu_c = 1.0 / ratio
+    e = np.exp(-(x**alpha))
+    g = mu_c + (1.0 - mu_c) * e
+    dg = -alpha * x ** (alpha - 1.0) * (1.0 - mu_c) * e
+    return float(np.max((g - x * dg) / g**2))
+
+
+def implicit_step_cap(p: LugreParams, running_in: RunningIn | None) -> float:
+    """Step cap of the local implicit kick (``implicit_friction``): m / (σ1 (κ_max - 1) - σ2).
+
+    φ'(ρ) = A - β (ŵ·z) dc/dρ >= m + h/2 (σ1 + σ2) - h/2 σ1 κ_max (|z| <= μ_S f_z / σ0,
+    :func:`local_kick_gain`): positive (one root) for h < 2 m / (σ1 (κ_max - 1) - σ2). The
+    cap is half of that, so that φ' >= m / 2 and Newton converges in a few iterations; near
+    the single-root bound the kick is ill-conditioned (the kernel and the reference part
+    after a few hundred steps of fast sliding). κ_max uses the largest μ_S / μ_C the beam
+    can have (the ratio is monotone in the running-in weight, so its extremes are the end
+    points d = 0 and d = ∞).
+    """
+    ratios = [p.mu_s / p.mu_c]
+    if running_in is not None:
+        ratios.append(running_in.mu_s0 / running_in.mu_c0)
+    kappa = max(local_kick_gain(r, p.alpha) for r in ratios)
+    den = p.sigma1 * (kappa - 1.0) - p.sigma2
+    return math.inf if den <= 0.0 else p.mass / den
+
+
+def advance_reference_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
+                               s_dot: FloatArray, h: float, steps: int,
+                               stiffness: sp.spmatrix, f_z: FloatArray, p: LugreParams,
+                               impulse: FloatArray, dist: FloatArray,
+                               run_in: FloatArray) -> None:
+    """The numpy formulation of :func:`_advance_kernel_implicit` (same steps, in place).
+
+    Arrays (N, 2) except s, s_dot (2,) and ``dist`` (N,); ``run_in`` = [μ_S0, μ_C0, 1/d_c]
+    ([μ_S, μ_C, 0]: constant). The local kick A v - β c(|v|) z = b is solved per beam as a
+    root of φ(ρ) = A ρ - |b + β c(ρ) z| by a safeguarded bisection-Newton iteration run to
+    convergence (not the kernel's fixed count), on the bracket [0, ρ_hi] with φ(ρ_hi) > 0.
+    """
+    m = p.mass
+    hh = 0.5 * h
+    a_m = m + hh * (p.sigma1 + p.sigma2)
+    beta = hh * p.sigma1
+    k = sp.csr_matrix(stiffness)
+    s0_fz = p.sigma0 / f_z
+
+    def spring(uu: FloatArray, ss: FloatArray) -> FloatArray:
+        out: FloatArray = -p.k_b * (uu - ss[None, :]) - (k @ uu.ravel()).reshape(-1, 2)
+        return out
+
+    def rate(rho: FloatArray, muc: FloatArray, dmu: FloatArray) -> FloatArray:
+        out: FloatArray = s0_fz * rho / (muc + dmu * np.exp(-((rho / p.v_s) ** 2)))
+        return out
+
+    def kick(b: FloatArray, zz: FloatArray, muc: FloatArray, dmu: FloatArray) -> FloatArray:
+        def phi(rho: FloatArray) -> FloatArray:
+            w = b + beta * rate(rho, muc, dmu)[:, None] * zz
+            out: FloatArray = a_m * rho - np.hypot(w[:, 0], w[:, 1])
+            return out
+
+        lo = np.zeros(b.shape[0])
+        hi = np.hypot(b[:, 0], b[:, 1]) / a_m + 1e-12
+        while np.any(phi(hi) <= 0.0):
+            hi = np.where(phi(hi) <= 0.0, 2.0 * hi, hi)
+        for _ in range(200):  # bisection: bracket [lo, hi], φ(lo) <= 0 < φ(hi)
+            mid = 0.5 * (lo + hi)
+            neg = phi(mid) <= 0.0
+            lo = np.where(neg, mid, lo)
+            hi = np.where(neg, hi, mid)
+            if np.all(hi - lo <= 1e-15 * np.maximum(hi, 1e-300)):
+                break
+        rho = 0.5 * (lo + hi)
+        out: FloatArray = (b + beta * rate(rho, muc, dmu)[:, None] * zz) / a_m
+        return out
+
+    fs = spring(u, s)
+    for _ in range(steps):
+        w = np.exp(-dist * run_in[2])
+        muc = p.mu_c - (p.mu_c - run_in[1]) * w
+        dmu = (p.mu_s - (p.mu_s - run_in[0]) * w) - muc
+        v_new = kick(m * v + hh * (fs - p.sigma0 * z), z, muc, dmu)
+        impulse += hh * fs - m * (v_new - v)
+        v[:] = v_new
+        speed = np.hypot(v[:, 0], v[:, 1])
+        c = rate(speed, muc, dmu)
+        dist += h * speed
+        ch = c * h
+        a = np.exp(-ch)
+        ph = np.where(ch > 1e-9, (1.0 - a) / np.maximum(c, 1e-300), h * (1.0 - 0.5 * ch))
+        u += h * v
+        z *= a[:, None]
+        z += ph[:, None] * v
+        s += h * s_dot
+        fs = spring(u, s)
+        v_new = kick(m * v + hh * (fs - p.sigma0 * z), z, muc, dmu)
+        impulse += hh * fs - m * (v_new - v)
+        v[:] = v_new
+
+
 def max_spring_eigenvalue(stiffness: sp.spmatrix) -> float:
     """λ_max of the (symmetric, positive semidefinite) spring operator K."""
     k = sp.csr_matrix(stiffness)
@@ -461,6 +731,9 @@ def max_spring_eigenvalue(stiffness: sp.spmatrix) -> float:
 
 class VerletLugreNetwork:
     """Algorithm 2 with the second-order explicit scheme of this module.
+
+    ``implicit_friction=True``: the locally implicit friction kicks (module docstring,
+    "Locally implicit friction") and their step chooser.
 
     Exposes the attributes of :class:`shoe_contact.core.lugre.LugreNetwork` that the
     fingertip run and the estimator read (u, v, z, s, time, friction, friction_prev,
@@ -476,6 +749,7 @@ class VerletLugreNetwork:
         sigma1_decay_velocity: float | None = None,
         compiled: bool = True,
         running_in: RunningIn | None = None,
+        implicit_friction: bool = False,
     ) -> None:
         """Create the network at rest.
 
@@ -489,6 +763,9 @@ class VerletLugreNetwork:
                 reference (False).
             running_in: μ_S, μ_C rising with each beam's sliding distance (:class:`RunningIn`,
                 final values ``params.mu_s``, ``mu_c``); None (default): constant.
+            implicit_friction: the locally implicit kicks (class docstring, "Locally
+                implicit friction"); False (default): the kick-drift-kick scheme of the
+                module docstring. Constant σ1 only (``sigma1_decay_velocity`` None).
 
         Raises:
             ModelParameterError: invalid parameters, step factor or v_d.
@@ -506,7 +783,12 @@ class VerletLugreNetwork:
             err = running_in.validate()
             if err:
                 raise ModelParameterError(err)
+        if implicit_friction and (sigma1_decay_velocity is not None or params.alpha != 2.0):
+            raise ModelParameterError(
+                "implicit_friction needs the constant sigma1 (sigma1_decay_velocity None) "
+                f"and the Stribeck exponent alpha = 2 (Table 3.2), got alpha {params.alpha}")
         self.running_in = running_in
+        self.implicit_friction = bool(implicit_friction)
         self.p = params
         self.K = sp.csr_matrix(stiffness)
         self.n = self.K.shape[0] // 2
@@ -534,7 +816,12 @@ class VerletLugreNetwork:
         p = params
         self.lambda_max = max_spring_eigenvalue(self.K)
         self.omega_max = float(np.sqrt((p.k_b + p.sigma0 + self.lambda_max) / p.mass))
-        self.h_max = min(2.0 * step_factor / self.omega_max, p.mass / (p.sigma1 + p.sigma2))
+        if self.implicit_friction:
+            self.h_max = min(2.0 * step_factor / self.omega_max,
+                             implicit_step_cap(p, running_in))
+        else:
+            self.h_max = min(2.0 * step_factor / self.omega_max,
+                             p.mass / (p.sigma1 + p.sigma2))
         self._params = np.array([p.mass, p.k_b, p.sigma0, p.sigma1, p.sigma2, p.mu_s, p.mu_c,
                                  p.v_s, p.alpha, v_d])
 
@@ -569,7 +856,20 @@ class VerletLugreNetwork:
             steps = min(steps, max(1, int(max_steps)))
         h = duration / steps
         sd = np.asarray(s_dot, dtype=float).reshape(2)
-        if self.compiled and self.running_in is not None:
+        if self.implicit_friction:
+            run_in = self._run_in if self.running_in is not None else np.array(
+                [self.p.mu_s, self.p.mu_c, 0.0])
+            dist = self.distance if self.running_in is not None else np.zeros(self.n)
+            if self.compiled:
+                _advance_kernel_implicit(self._u, self._v, self._z, self.s, sd, h, steps,
+                                         self._ei, self._ej, self._ec, self._rd, self.f_z,
+                                         self._params, self._impulse, dist, run_in,
+                                         LOCAL_NEWTON_ITERATIONS)
+            else:
+                advance_reference_implicit(self.u, self.v, self.z, self.s, sd, h, steps,
+                                           self.K, self.f_z, self.p, self.impulse, dist,
+                                           run_in)
+        elif self.compiled and self.running_in is not None:
             _advance_kernel_running_in(self._u, self._v, self._z, self.s, sd, h, steps,
                                        self._ei, self._ej, self._ec, self._rd, self.f_z,
                                        self._params, self._impulse, self.distance,
