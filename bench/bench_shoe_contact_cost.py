@@ -115,8 +115,14 @@ def main() -> None:
             ("verlet scheme with the running-in option (Table 3.2 network + the profile's "
              "RunningIn: the option's own cost)",
              dataclasses.replace(FingertipSetup(), running_in=running_in_setup().running_in)),
-            ("running_in_setup() at its converged step (factor 0.047, sigma1 557 N s/m: "
-             "8x the steps of the line above)", running_in_setup())):
+            ("running_in_setup(explicit_damping=True): the session-5 profile, explicit-"
+             "damping kicks at their converged step (factor 0.047, sigma1 557 N s/m)",
+             running_in_setup(explicit_damping=True)),
+            ("running_in_setup(): locally implicit friction kicks at factor 0.19 (session "
+             "5b; cycles within ~4-6 % of the line above)", running_in_setup()),
+            ("running_in_setup() kicks at factor 0.4 = the kick's step cap (NOT converged: "
+             "cycles 20-30 % small; what the step costs)",
+             dataclasses.replace(running_in_setup(), step_factor=0.4))):
         vnet, _, _ = setup.build_network()
         sd = np.array([setup.sliding_velocity, 0.0])
         vnet.advance(1.0, sd)

@@ -223,7 +223,7 @@ def identify(duration: float, step_factor: float, fit_e: bool, maxfev: int,
 
 def step_convergence(setup: FingertipSetup, duration: float) -> None:
     """The profile's two windows at several step factors (of its scheme)."""
-    factors = ((0.75, 0.375, 0.28, 0.19, 0.094, 0.047) if setup.implicit_friction else
+    factors = ((0.4, 0.28, 0.19, 0.094, 0.047) if setup.implicit_friction else
                (0.19, 0.094, 0.047, 0.0235))
     for sf in factors:
         s = dataclasses.replace(setup, step_factor=sf)
