@@ -166,6 +166,15 @@ def checks(setup: FingertipSetup, duration: float) -> None:
              zip(run.profiles, run.profile_t, strict=True) if t > t_whole + 1.0]
     dp = np.array([is_double_peak(run.profile_x, p) for p in run.profiles])
     tp = run.profile_t
+    # the centre line holds two rows (y = -a/2, +a/2) at every x: is_double_peak compares
+    # single beams, so a 2 % difference between the rows near x = 0 reads as a double peak.
+    # The same check on the row means at each x:
+    xs, inv = np.unique(np.round(run.profile_x, 9), return_inverse=True)
+    cnt = np.bincount(inv, minlength=xs.size)
+    dp_mean = np.array([is_double_peak(xs, np.bincount(inv, weights=p, minlength=xs.size) / cnt)
+                        for p in run.profiles])
+    after_mean = dp_mean[tp > t_whole + 1.0]
+    before_mean = dp_mean[(tp > 0.2) & (tp < t_whole)]
     print("  Fig. 3.6 half of ring slid: " + ", ".join(f"{k} {v:.2f} s" for k, v in onset.items())
           + f", whole patch {t_whole:.2f} s")
     print(f"  Fig. 3.8 double-peaked centre-line profile: "
@@ -174,6 +183,10 @@ def checks(setup: FingertipSetup, duration: float) -> None:
           "window: " + ", ".join(
               f"{lo:g}-{hi:g} s {100 * np.mean(dp[(tp > lo) & (tp <= hi)]):.0f} %"
               for lo, hi in ((2.0, 5.0), (5.0, 10.0), (10.0, 15.0), (15.0, duration))))
+    print(f"  Fig. 3.8 on the row means at each x: "
+          f"{100 * np.mean(before_mean) if before_mean.size else float('nan'):.0f} % before "
+          f"whole slip, {100 * np.mean(after_mean) if after_mean.size else float('nan'):.0f} "
+          "% after (1 s on)")
 
 
 def identify(duration: float, step_factor: float, fit_e: bool, maxfev: int,
