@@ -80,7 +80,7 @@ velocity and the scheme is explicit Euler in (u, z): first order there, second o
 (Verlet) for the undamped springs. Accuracy, not stability, then sets the step (measured,
 docs/shoe_contact.md "Session 5b"): each stick-slip cycle ends in a ~1.5 ms slip avalanche
 with tip speeds up to ~0.3 m/s (330 ṡ); the profile's cycles agree with the small-step
-reference within ~4 % at step factor 0.19 (h = 1.2e-5 s) and are 20-30 % off at 0.28-0.75.
+reference within ~5 % at step factor 0.19 (h = 1.2e-5 s) and are 25-35 % small at 0.28-0.4.
 :func:`advance_reference_implicit` is the numpy formulation (root by bisection to
 convergence); :func:`_advance_kernel_implicit` the compiled one.
 
