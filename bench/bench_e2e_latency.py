@@ -2,7 +2,7 @@
 rokad_driver -> HOST_COMMAND frame on the (virtual) CAN bus, multi- and single-process.
 
     python bench/bench_e2e_latency.py [--mode multi|grouped|single|both|all] [--seconds 5]
-                                      [--rt-priority 40 (as pipeline_full; 0: none)]
+                                      [--rt-priority N (SCHED_FIFO; default 0: none)]
 
 Input: the two legs' LegImu frames of a gait_sim trial (bags/demo_slip.mcap, or a trial
 simulated to /tmp on first use), built from its raw IMUs exactly as imu_ingest does (mounting
@@ -423,11 +423,11 @@ def main() -> None:
     ap.add_argument("--nice", type=int, default=0,
                     help="nice value for every process of the chain (e.g. -10: the chain gets "
                     "the CPU it needs on a shared machine; needs CAP_SYS_NICE)")
-    ap.add_argument("--rt-priority", type=int, default=40, metavar="N",
+    ap.add_argument("--rt-priority", type=int, default=0, metavar="N",
                     help="SCHED_FIFO priority of the chain's processes (rt_priority in the "
-                    "generated graph; default 40, as config/pipeline_full.yaml ships), rokad "
-                    "side N+5 (slip_bringup.core.realtime; the line printed says what the "
-                    "threads really got); the source keeps normal scheduling; 0: none")
+                    "generated graph), rokad side N+5 (slip_bringup.core.realtime; the line "
+                    "printed says what the threads really got); the source keeps normal "
+                    "scheduling; default 0: normal scheduling, as config/pipeline_full.yaml")
     ap.add_argument("--role", default="main", help=argparse.SUPPRESS)
     ap.add_argument("--graph", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--out", default=None, help=argparse.SUPPRESS)

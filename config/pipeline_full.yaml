@@ -18,14 +18,18 @@
 #   left_contact, right_contact: a contact_estimator each (the ~3 ms patch solves of the two
 #            shoes run on both cores)
 #   rokad:   rokad_driver + rokad_sim (python-can's virtual bus is in-process)
-# Real time: the control and rokad processes run every thread SCHED_FIFO (rt_priority 40 and
-#   45, the driver above the chain that feeds it), applied after start-up
-#   (slip_bringup.core.realtime); the ingest and contact processes keep normal scheduling;
-#   every node process runs a 1 ms GIL switch interval (Python's default is 5 ms). On a host loaded by other work this keeps the LegImu -> CAN frame latency at
-#   ~1 / 3 ms p50 / p99 (bench/bench_e2e_latency.py). Without CAP_SYS_NICE (or an rtprio
-#   limit) the processes log a warning and run normally; `--no-realtime` turns it off.
 #   the four ingest nodes stay a process each: together they take 12k raw samples/s at 1x,
 #   more than one Python thread can carry for a fast replay
+# Real time (off here): a node's `rt_priority: N` makes its process SCHED_FIFO before it spins
+#   (slip_bringup.core.realtime; `slip_pipeline launch full --rt-priority 40` gives 40 to
+#   every node that sets none). Measured on this 2-core host with another session busy: LegImu -> CAN frame
+#   p99 3.2-3.6 ms with the chain at 40 and rokad at 45, against up to 20 ms (grouped) and
+#   210 ms (a process per node) without; but SCHED_FIFO costs these multi-threaded Python
+#   processes ~30 % more CPU (the rokad pair 0.36 -> 0.47 cores, GIL hand-overs between
+#   threads that now run at once), and in a 1x soak of this graph the normal-priority ingest
+#   and contact processes starved behind them and fell minutes behind. Use it on a host with
+#   CPU to spare for the rest of the graph. Every node process runs a 1 ms GIL switch
+#   interval in any case (Python's default is 5 ms).
 # Start: slip_pipeline launch full [--single-process]   (make demo does it for you)
 graph: full
 description: raw sensors -> ingest -> slip detection / contact -> balance control -> ROKAD on CAN
@@ -67,7 +71,6 @@ nodes:
     params: [subject.yaml, slip_detector.yaml, slip_detector_gait_sim.yaml]
     parameters: {use_sim_time: true}
     process: control
-    rt_priority: 40
   - label: right_slip_detector
     package: slip_detection
     executable: slip_detector
@@ -75,7 +78,6 @@ nodes:
     params: [subject.yaml, slip_detector.yaml, slip_detector_gait_sim.yaml]
     parameters: {use_sim_time: true}
     process: control
-    rt_priority: 40
   - label: left_contact_estimator
     package: shoe_contact
     executable: contact_estimator
@@ -99,7 +101,6 @@ nodes:
     # the driver still drops a command 0.1 s after its arrival (command_timeout)
     parameters: {use_sim_time: true, assist.command_duration: 0.2}
     process: control
-    rt_priority: 40
   - label: rokad_driver
     package: rokad_driver
     executable: rokad_driver
@@ -114,11 +115,9 @@ nodes:
     parameters: {use_sim_time: true, status_timeout: 1.0, heartbeat_timeout: 1.0,
                  command_timeout: 1.0}
     process: rokad
-    rt_priority: 45
   - label: rokad_sim
     package: rokad_driver
     executable: rokad_sim
     params: [subject.yaml, rokad_sim.yaml]
     parameters: {command_timeout: 1.0, heartbeat_timeout: 1.0}   # firmware watchdogs, as above
     process: rokad
-    rt_priority: 45
