@@ -158,7 +158,11 @@ def test_node_survives_bad_input_and_recovers_at_the_next_stance(ros_env, ros_co
     nan_rows = np.nonzero((t > hs[0] + 0.1) & (t < hs[0] + 0.2))[0]  # inside stance 0
     data[nan_rows, 1:] = np.nan
     # stream: strides 0-1, then a loop back to the start of the bag (0.6 s of old stamps),
-    # then the rest; before stride 3 the sensor goes silent for 1.2 s of /clock
+    # then the rest; before stride 3 the sensor goes silent for 2 s of /clock: longer than
+    # the 1 s diagnostics period plus the 0.5 s 'no LegImu' threshold, so a report falls in
+    # the silence with the sample overdue whatever the timer's phase (with 1.2 s it missed
+    # in about one run of three)
+    silence_s = 2.0
     loop_at = int(np.searchsorted(t, hs[1] + 0.2))
     loop = np.arange(0, int(np.searchsorted(t, t[0] + 0.6)))
     order = np.concatenate([np.arange(loop_at), loop, np.arange(loop_at, len(t))])
@@ -185,13 +189,13 @@ def test_node_survives_bad_input_and_recovers_at_the_next_stance(ros_env, ros_co
             ns = T0_NS + round(float(walk.data[i, 0]) * 1e9)
             clock_ns = max(clock_ns, ns)
             if not silenced and k > loop_at + len(loop) and walk.data[i, 0] > silent_after:
-                silenced = True  # 1.2 s of /clock without LegImu
-                for _ in range(24):
+                silenced = True  # silence_s of /clock without LegImu
+                for _ in range(round(silence_s / 0.05)):
                     clock_ns += 50_000_000
                     clock.publish(Clock(clock=_stamp(clock_ns)))
                     time.sleep(0.05)
                 continue
-            if silenced and walk.data[i, 0] <= silent_after + 1.2:
+            if silenced and walk.data[i, 0] <= silent_after + silence_s:
                 continue  # the samples of the silent stretch are lost
             if k % 3 == 0:
                 clock.publish(Clock(clock=_stamp(clock_ns)))
