@@ -21,12 +21,12 @@ message lost, sim-time timers fired at the bag's time): see slip_bringup.replay.
 
 ``launch`` forwards SIGINT/SIGTERM to the nodes, stops them cleanly (SIGINT, then SIGTERM,
 then SIGKILL after a grace period) and fails loudly, naming the node, when a required node
-dies. Node processes whose graph entry sets ``rt_priority`` (pipeline_full: the control
-chain and the ROKAD pair) switch every thread to SCHED_FIFO and a 1 ms GIL switch interval
-right before they spin (slip_bringup.core.realtime; without CAP_SYS_NICE they log a warning
-and run with normal scheduling). There is no ``ros2`` CLI or ``launch`` on PyPI: on a full
-ROS 2 install the launch files in slip_bringup/launch start the same graph with the same
-params files.
+dies. Node processes whose graph entry sets ``rt_priority`` (or all, with ``--rt-priority
+N``) switch every thread to SCHED_FIFO right before they spin (slip_bringup.core.realtime;
+without CAP_SYS_NICE they log a warning and run with normal scheduling; pipeline_full sets
+none, its comment says why); every node process runs a 1 ms GIL switch interval. There is
+no ``ros2`` CLI or ``launch`` on PyPI: on a full ROS 2 install the launch files in
+slip_bringup/launch start the same graph with the same params files.
 """
 
 from __future__ import annotations

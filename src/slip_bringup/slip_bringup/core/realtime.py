@@ -5,9 +5,10 @@ the nodes' own cost: a CPU-bound process of the same priority delays a callback 
 slice (several ms), and a Python thread that wants the GIL waits up to the interpreter's
 switch interval (5 ms by default) for a busy thread to let it go. Every SlipGuard node
 process therefore runs a 1 ms switch interval, and ``slip_pipeline launch`` gives the
-processes a graph marks ``rt_priority`` (the control chain, the ROKAD driver) the SCHED_FIFO
-policy, as real-time robot stacks do for their control loops (ros2_control's update thread,
-for one).
+processes a graph marks ``rt_priority`` (meant for the control chain and the ROKAD driver)
+the SCHED_FIFO policy, as real-time robot stacks do for their control loops (ros2_control's
+update thread, for one). It costs these multi-threaded Python processes ~30 % more CPU
+(docs/architecture.md), so config/pipeline_full.yaml leaves it off on a 2-core host.
 
 The priority is applied by the node process itself, right before it spins, to every thread
 it has then (the DDS, CAN notifier and device threads included); threads made later inherit
