@@ -121,6 +121,16 @@ def _njit(fn: F) -> F:
     return cast(F, numba.njit(cache=True, fastmath=True, error_model="numpy")(fn))
 
 
+def _njit_inline(fn: F) -> F:
+    """:func:`_njit`, inlined into its callers at numba's IR level.
+
+    The kernels that call it keep their speed (measured: a per-beam *element* helper inlined
+    this way slowed the running-in kernel 3x, so only whole loops are shared).
+    """
+    return cast(F, numba.njit(cache=True, fastmath=True, error_model="numpy",
+                              inline="always")(fn))
+
+
 #: _exp_neg(x) returns 0 for x >= this (e^-40 = 4e-18)
 EXP_NEG_CUTOFF = 40.0
 
@@ -216,6 +226,26 @@ def _spring_force(u: FloatArray, s_x: float, s_y: float, k_b: float, ei: IntArra
         out[1, b] += fy
 
 
+@_njit_inline
+def _closing_kick(v: FloatArray, z: FloatArray, fs: FloatArray, c_mid: FloatArray,
+                  s1_mid: FloatArray, s0: float, s2: float, h2m: float, hh: float,
+                  impulse: FloatArray) -> None:
+    """The second half kick of the two explicit-damping kernels, in place.
+
+    Damping implicit, the bristle rate and σ1 at their mid-step values, impulse accumulated.
+    """
+    for b in range(v.shape[1]):
+        s1b = s1_mid[b]
+        kz = s0 - s1b * c_mid[b]
+        kv = s1b + s2
+        vx = (v[0, b] + h2m * (fs[0, b] - kz * z[0, b])) / (1.0 + h2m * kv)
+        vy = (v[1, b] + h2m * (fs[1, b] - kz * z[1, b])) / (1.0 + h2m * kv)
+        v[0, b] = vx
+        v[1, b] = vy
+        impulse[0, b] += hh * (kz * z[0, b] + kv * vx)
+        impulse[1, b] += hh * (kz * z[1, b] + kv * vy)
+
+
 @_njit
 def _advance_kernel(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
                     s_dot: FloatArray, h: float, steps: int, ei: IntArray, ej: IntArray,
@@ -278,16 +308,7 @@ def _advance_kernel(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
         s[0] += h * s_dot[0]
         s[1] += h * s_dot[1]
         _spring_force(u, s[0], s[1], k_b, ei, ej, ec, rd, fs)
-        for b in range(n):
-            s1b = s1_mid[b]
-            kz = s0 - s1b * c_mid[b]
-            kv = s1b + s2
-            vx = (v[0, b] + h2m * (fs[0, b] - kz * z[0, b])) / (1.0 + h2m * kv)
-            vy = (v[1, b] + h2m * (fs[1, b] - kz * z[1, b])) / (1.0 + h2m * kv)
-            v[0, b] = vx
-            v[1, b] = vy
-            impulse[0, b] += hh * (kz * z[0, b] + kv * vx)
-            impulse[1, b] += hh * (kz * z[1, b] + kv * vy)
+        _closing_kick(v, z, fs, c_mid, s1_mid, s0, s2, h2m, hh, impulse)
 
 
 
@@ -362,16 +383,7 @@ def _advance_kernel_running_in(u: FloatArray, v: FloatArray, z: FloatArray, s: F
         s[0] += h * s_dot[0]
         s[1] += h * s_dot[1]
         _spring_force(u, s[0], s[1], k_b, ei, ej, ec, rd, fs)
-        for b in range(n):
-            s1b = s1_mid[b]
-            kz = s0 - s1b * c_mid[b]
-            kv = s1b + s2
-            vx = (v[0, b] + h2m * (fs[0, b] - kz * z[0, b])) / (1.0 + h2m * kv)
-            vy = (v[1, b] + h2m * (fs[1, b] - kz * z[1, b])) / (1.0 + h2m * kv)
-            v[0, b] = vx
-            v[1, b] = vy
-            impulse[0, b] += hh * (kz * z[0, b] + kv * vx)
-            impulse[1, b] += hh * (kz * z[1, b] + kv * vy)
+        _closing_kick(v, z, fs, c_mid, s1_mid, s0, s2, h2m, hh, impulse)
 
 
 #: Newton iterations of every local implicit kick (:func:`_local_kicks`), started from the
