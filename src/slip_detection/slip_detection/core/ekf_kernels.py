@@ -29,6 +29,9 @@ import numpy as np
 from slip_detection.core.slip_model import FloatArray
 
 Fn = TypeVar("Fn", bound=Callable[..., Any])
+#: I_4 of the Joseph form; numba freezes a global array into the kernel (no allocation per
+#: sample)
+_EYE4 = np.eye(4)
 
 
 def _njit(fn: Fn) -> Fn:
@@ -81,7 +84,7 @@ def apply_update(x: FloatArray, P: FloatArray, PHT: FloatArray, S_inv: FloatArra
     """The Joseph-form update of x and P (in place) with the gain K = P H^T S^-1."""
     K = PHT @ S_inv
     x += K @ innovation
-    I_KH = np.eye(4) - K @ H
+    I_KH = _EYE4 - K @ H
     P[:, :] = I_KH @ P @ I_KH.T + (K * r_diag) @ K.T
 
 
