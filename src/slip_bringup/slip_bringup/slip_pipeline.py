@@ -168,10 +168,13 @@ def group_priority(specs: Sequence[NodeSpec], default: int = 0) -> int:
 
 
 def child_env(priority: int) -> dict[str, str]:
-    """The environment of a node process: this one's, with the real-time request."""
-    env = {k: v for k, v in os.environ.items()
-           if k not in (realtime.PRIORITY_ENV, realtime.SWITCH_INTERVAL_ENV)}
-    return {**env, **realtime.realtime_env(priority)}
+    """The environment of a node process: this one's, with the real-time request.
+
+    The priority is the launcher's to give (an inherited one is dropped); a switch interval
+    the user set (SLIPGUARD_SWITCH_INTERVAL) wins over the real-time default.
+    """
+    env = {k: v for k, v in os.environ.items() if k != realtime.PRIORITY_ENV}
+    return {**realtime.realtime_env(priority), **env}
 
 
 def launch_processes(graph: Graph, overrides: dict[str, Path], duration: float | None,
@@ -521,11 +524,10 @@ def main(argv: list[str] | None = None) -> None:
                 if ns.process is None:  # the whole graph (not a group a launch started)
                     if ns.nice:  # this process only (not the caller's session autogroup)
                         os.setpriority(os.PRIO_PROCESS, 0, ns.nice)
-                    for key in (realtime.PRIORITY_ENV, realtime.SWITCH_INTERVAL_ENV):
-                        os.environ.pop(key, None)  # applied by launch_single_process
-                    os.environ.update(realtime.realtime_env(
-                        group_priority(graph.nodes, ns.rt_priority) if not ns.no_realtime
-                        else 0))
+                    env = child_env(group_priority(graph.nodes, ns.rt_priority)
+                                    if not ns.no_realtime else 0)
+                    os.environ.pop(realtime.PRIORITY_ENV, None)  # this process is the child:
+                    os.environ.update(env)  # launch_single_process applies it
                 sys.exit(launch_single_process(graph, overrides, ns.duration,
                                                not ns.no_intra_process))
             sys.exit(launch_processes(graph, overrides, ns.duration, ns.nice,

@@ -36,8 +36,12 @@ def test_environment_hand_over():
     try:
         assert realtime.PRIORITY_ENV not in child_env(0)  # a normal process gets none
         assert child_env(45)[realtime.PRIORITY_ENV] == "45"
+        os.environ[realtime.SWITCH_INTERVAL_ENV] = "0.004"  # the user's choice is kept
+        assert child_env(45)[realtime.SWITCH_INTERVAL_ENV] == "0.004"
+        assert child_env(0)[realtime.SWITCH_INTERVAL_ENV] == "0.004"
     finally:
         del os.environ[realtime.PRIORITY_ENV]
+        os.environ.pop(realtime.SWITCH_INTERVAL_ENV, None)
 
 
 def test_bad_environment_values_are_reported_not_applied():
