@@ -92,3 +92,18 @@ def spin_in_thread() -> Iterator[Any]:
     for executor, thread in started:
         executor.shutdown()
         thread.join(timeout=5.0)
+
+
+@pytest.fixture(scope="session")
+def sched_fifo_allowed() -> bool:
+    """Whether this host lets a process take SCHED_FIFO (CAP_SYS_NICE or an rtprio limit).
+
+    Real-time tests check the applied policy where it is allowed and the refusal message
+    where it is not; a child process probes it, so the test process keeps its own policy.
+    """
+    import subprocess
+    import sys
+
+    probe = subprocess.run([sys.executable, "-c", "import os; os.sched_setscheduler(0, "
+                            "os.SCHED_FIFO, os.sched_param(1))"], capture_output=True)
+    return probe.returncode == 0

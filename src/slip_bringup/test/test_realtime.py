@@ -12,12 +12,6 @@ from slip_bringup.core.graph import NodeSpec
 from slip_bringup.slip_pipeline import child_env, group_priority
 
 
-def _can_fifo() -> bool:
-    probe = subprocess.run([sys.executable, "-c", "import os; os.sched_setscheduler("
-                            "0, os.SCHED_FIFO, os.sched_param(1))"], capture_output=True)
-    return probe.returncode == 0
-
-
 @pytest.mark.parametrize("bad", [-1, 100, 1.5, "40", True, None])
 def test_priority_out_of_range_or_not_an_int_is_refused(bad):
     with pytest.raises(realtime.RealtimeError, match=r"0\.\.99"):
@@ -76,13 +70,13 @@ CHILD = textwrap.dedent("""
 """)
 
 
-def test_fifo_reaches_every_thread_of_the_process():
+def test_fifo_reaches_every_thread_of_the_process(sched_fifo_allowed):
     env = {**os.environ, **realtime.realtime_env(7)}
     out = subprocess.run([sys.executable, "-c", CHILD], env=env, capture_output=True, text=True,
                          timeout=60)
     assert out.returncode == 0, out.stderr
     lines = out.stdout.strip().splitlines()
-    if _can_fifo():
+    if sched_fifo_allowed:
         assert lines[0] == "None"
         count, all_fifo, prios = lines[1].split(" ", 2)
         assert int(count) >= 3 and all_fifo == "True" and prios == "{7}"

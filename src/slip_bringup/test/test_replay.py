@@ -115,11 +115,10 @@ def test_bad_requests_name_the_fix(tmp_path, ros_env):
     assert fast_rt.returncode != 0 and "--rt-priority needs a paced replay" in fast_rt.stderr
 
 
-def test_a_paced_replay_can_run_at_a_real_time_priority(tmp_path, ros_env):
+def test_a_paced_replay_can_run_at_a_real_time_priority(tmp_path, ros_env, sched_fifo_allowed):
     import os
 
-    can_fifo = subprocess.run(["python3", "-c", "import os; os.sched_setscheduler(0, "
-                               "os.SCHED_FIFO, os.sched_param(1))"]).returncode == 0
+    can_fifo = sched_fifo_allowed
     bag = short_bag(tmp_path, 0.5)
     proc = run([graph(tmp_path), bag, "--rate", "1", "--rt-priority", "6"], ros_env)
     assert ("real-time: SCHED_FIFO priority 6" if can_fifo else "CAP_SYS_NICE") in proc.stderr

@@ -12,24 +12,21 @@ pytestmark = pytest.mark.ros
 CONFIG = Path(__file__).resolve().parents[3] / "config"
 
 
-def graph(tmp_path: Path, second_ns: str) -> Path:
+def ingest_node(tmp_path: Path, label: str, namespace: str, params: bool = True,
+                extra: str = "") -> str:
+    """A graph entry: an imu_ingest named after the test (pgrep finds its processes)."""
     tag = tmp_path.name.replace("-", "_")
+    lines = [f"  - label: {label}", "    package: slip_detection", "    executable: imu_ingest",
+             f"    namespace: {namespace}", f"    name: imu_ingest_{tag}"]
+    lines += [f"    params: [{CONFIG / 'imu_ingest.yaml'}]"] if params else []
+    lines += [f"    {extra}"] if extra else []
+    return "\n".join(lines) + "\n"
+
+
+def graph(tmp_path: Path, second_ns: str) -> Path:
     p = tmp_path / "pipeline_t.yaml"
-    p.write_text(f"""
-graph: t
-nodes:
-  - label: good
-    package: slip_detection
-    executable: imu_ingest
-    namespace: /left
-    name: imu_ingest_{tag}
-    params: [{CONFIG / 'imu_ingest.yaml'}]
-  - label: bad
-    package: slip_detection
-    executable: imu_ingest
-    namespace: {second_ns}
-    name: imu_ingest_{tag}
-""")
+    p.write_text("graph: t\nnodes:\n" + ingest_node(tmp_path, "good", "/left")
+                 + ingest_node(tmp_path, "bad", second_ns, params=False))
     return p
 
 
@@ -102,25 +99,14 @@ def test_nice_is_applied_to_every_node_process(tmp_path, ros_env):
     assert proc.returncode == 0
 
 
-def test_rt_priority_makes_the_node_process_sched_fifo(tmp_path, ros_env):
+def test_rt_priority_makes_the_node_process_sched_fifo(tmp_path, ros_env, sched_fifo_allowed):
     """A node with rt_priority spins with every thread SCHED_FIFO; --no-realtime keeps it off."""
     import os
 
-    tag = tmp_path.name.replace("-", "_")
     p = tmp_path / "pipeline_rt.yaml"
-    p.write_text(f"""
-graph: rt
-nodes:
-  - label: rt_node
-    package: slip_detection
-    executable: imu_ingest
-    namespace: /left
-    name: imu_ingest_{tag}
-    params: [{CONFIG / 'imu_ingest.yaml'}]
-    rt_priority: 9
-""")
-    can_fifo = subprocess.run(["python3", "-c", "import os; os.sched_setscheduler(0, "
-                               "os.SCHED_FIFO, os.sched_param(1))"]).returncode == 0
+    p.write_text("graph: rt\nnodes:\n"
+                 + ingest_node(tmp_path, "rt_node", "/left", extra="rt_priority: 9"))
+    can_fifo = sched_fifo_allowed
     for extra, expect in (([], 9 if can_fifo else 0), (["--no-realtime"], 0)):
         proc = subprocess.Popen(["slip_pipeline", "launch", str(p), *extra], env=ros_env,
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
