@@ -204,16 +204,20 @@ def apply_realtime(logger: Any) -> None:
     """Apply the scheduling slip_pipeline asked for (core.realtime) and a 1 ms GIL interval.
 
     Called right before the process spins. The GIL switch interval is 1 ms in every node
-    process (core.realtime.apply_from_env); a SCHED_FIFO request is logged when applied, or
-    with why it was refused (the node then runs with normal scheduling).
+    process (core.realtime.apply_from_env) and the start-up heap is frozen out of the
+    garbage collector (core.realtime.freeze_startup_heap: no 50-110 ms full GC passes); a
+    SCHED_FIFO request is logged when applied, or with why it was refused (the node then
+    runs with normal scheduling).
     """
     from slip_bringup.core.realtime import (
         PRIORITY_ENV,
         RT_SWITCH_INTERVAL_S,
         apply_from_env,
         fifo_priority,
+        freeze_startup_heap,
     )
 
+    freeze_startup_heap()
     failed = apply_from_env(default_interval=RT_SWITCH_INTERVAL_S)
     if failed:
         logger.warning(failed)

@@ -279,7 +279,7 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
     from rclpy.task import Future
     from rosgraph_msgs.msg import Clock as ClockMsg
 
-    from slip_bringup.core.realtime import set_fifo
+    from slip_bringup.core.realtime import freeze_startup_heap, set_fifo
     from slip_bringup.node_utils import make_executor, profiled
     from slip_bringup.slip_pipeline import create_nodes
 
@@ -368,6 +368,7 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
         if start_at is not None:  # several players of one bag start together
             while time.time() < start_at and not stop.requested:
                 executor.spin_once(min(0.05, max(0.0, start_at - time.time())))
+        freeze_startup_heap()  # no 50-110 ms full GC passes over the nodes' start-up heap
         if rt_priority:  # every thread made so far (DDS, the nodes' own); later ones inherit
             failed = set_fifo(rt_priority)
             if log:

@@ -96,3 +96,29 @@ def test_every_node_process_gets_the_short_switch_interval_unless_told_otherwise
         assert sys.getswitchinterval() == pytest.approx(0.003)  # the environment wins
     finally:
         sys.setswitchinterval(before)
+
+
+HEAP_CHILD = textwrap.dedent("""
+    import gc, logging
+    from slip_bringup.node_utils import apply_realtime
+    startup = [[i] for i in range(50000)]  # the start-up heap: lives for the whole run
+    tracked_before = len(gc.get_objects())
+    apply_realtime(logging.getLogger("t"))  # what every node process calls before it spins
+    tracked_after = len(gc.get_objects())
+    a, b = [], []
+    a.append(b); b.append(a)  # a reference cycle made while running
+    del a, b
+    print(gc.get_freeze_count(), tracked_before, tracked_after, gc.collect())
+""")
+
+
+def test_node_processes_freeze_their_startup_heap_out_of_the_gc():
+    """A full GC pass must not walk the start-up heap (50-110 ms per pass in a node process);
+    what becomes garbage later is still collected."""
+    out = subprocess.run([sys.executable, "-c", HEAP_CHILD], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+    frozen, before, after, collected = (int(v) for v in out.stdout.split())
+    assert frozen >= 50000 and before >= 50000
+    assert after < 1000  # only what was made after the freeze is scanned
+    assert collected >= 2  # the cycle made after the freeze was found and freed

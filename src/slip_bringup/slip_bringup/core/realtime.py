@@ -16,11 +16,19 @@ it. The start-up (imports, node construction: seconds of CPU) thus runs at norma
 and cannot freeze the other processes of a small machine. slip_pipeline passes the request
 down in the environment (:data:`PRIORITY_ENV`, :data:`SWITCH_INTERVAL_ENV`).
 
-No rclpy here: Linux system calls only.
+The heap a node process builds at start-up (rclpy, numpy, scipy, numba and its LLVM
+objects, the nodes: ~100 000 container objects) is moved out of the cyclic garbage
+collector's reach right before the process spins (:func:`freeze_startup_heap`): otherwise
+each full (generation 2) collection walks all of it, a 50-110 ms stop of every thread of
+the process, several times a minute at 1 kHz (measured in ``slip_pipeline replay``: 4 full
+passes of up to 113 ms in 5 s). Objects made later are collected as usual.
+
+No rclpy here: Linux system calls and the interpreter's own controls only.
 """
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 from collections.abc import Mapping
@@ -122,6 +130,19 @@ def apply_from_env(environ: Mapping[str, str] | None = None,
                 if failed:
                     problems.append(failed)
     return "; ".join(problems) or None
+
+
+def freeze_startup_heap() -> int:
+    """Collect once, then exempt every object alive now from later GC passes (gc.freeze).
+
+    Called right before a process spins, after its nodes exist. What the start-up built
+    stays alive for the whole run anyway, so scanning it is pure cost: a full pass over it
+    stops the process for 50-110 ms (module docstring). Returns the number of objects
+    frozen. Idempotent: a second call freezes what was made in between.
+    """
+    gc.collect()
+    gc.freeze()
+    return gc.get_freeze_count()
 
 
 def fifo_priority(pid: int = 0) -> int:
