@@ -56,7 +56,7 @@ from rokad_driver.core.params import validate_driver
 from rokad_driver.core.protocol import RokadProtocol
 from rokad_driver.core.safety import SafetyConfig, Transition
 from rokad_driver.core.states import RokadStateId, fault_names
-from rokad_driver.threads import python_signal_handlers, signals_blocked
+from rokad_driver.threads import prepare_to_spin, python_signal_handlers, signals_blocked
 from slip_msgs.msg import AssistCommand, RokadState
 from slip_msgs.srv import RokadRequest
 
@@ -536,6 +536,7 @@ def main(args: list[str] | None = None) -> None:
     node = RokadDriverNode()
     executor = SingleThreadedExecutor()
     executor.add_node(node)
+    prepare_to_spin()
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

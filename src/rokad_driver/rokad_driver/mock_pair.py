@@ -23,7 +23,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from rokad_driver.driver_node import RokadDriverNode
 from rokad_driver.sim_node import RokadSimNode
-from rokad_driver.threads import python_signal_handlers
+from rokad_driver.threads import prepare_to_spin, python_signal_handlers
 
 
 def make_pair(context: Context | None = None, channel: str | None = None,
@@ -59,6 +59,7 @@ def main(args: list[str] | None = None) -> None:
     executor = SingleThreadedExecutor()
     executor.add_node(sim)
     executor.add_node(driver)
+    prepare_to_spin()
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

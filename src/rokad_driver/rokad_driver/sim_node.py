@@ -48,7 +48,7 @@ from rokad_driver.core.errors import ConfigError
 from rokad_driver.core.params import shank_foot_load, validate_sim
 from rokad_driver.core.protocol import RokadProtocol
 from rokad_driver.core.states import fault_names
-from rokad_driver.threads import python_signal_handlers, signals_blocked
+from rokad_driver.threads import prepare_to_spin, python_signal_handlers, signals_blocked
 
 PIPELINE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 FAULT_NAMES = tuple(f.name for f in fields(FaultInjection))
@@ -258,6 +258,7 @@ def main(args: list[str] | None = None) -> None:
     node = RokadSimNode()
     executor = SingleThreadedExecutor()
     executor.add_node(node)
+    prepare_to_spin()
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

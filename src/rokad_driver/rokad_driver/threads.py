@@ -9,7 +9,9 @@ Threads inherit the creating thread's signal mask, so creating them inside
 
 from __future__ import annotations
 
+import gc
 import signal
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -41,3 +43,23 @@ def python_signal_handlers() -> None:
     """
     signal.signal(signal.SIGINT, _raise_keyboard_interrupt)
     signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
+
+
+#: the interpreter's GIL switch interval in a ROKAD process [s] (Python's default: 5 ms)
+SWITCH_INTERVAL_S = 1e-3
+
+
+def prepare_to_spin() -> None:
+    """Right before a ROKAD process spins: freeze the start-up heap, a 1 ms GIL interval.
+
+    The command loop, the CAN Notifier and the executor share one GIL, so a busy thread
+    could hold it for Python's default 5 ms, a whole command period. A full garbage
+    collection pass walks every container object of the process; frozen (``gc.freeze``)
+    the start-up heap (rclpy, numpy, cantools' database, the node) is no longer walked,
+    which measured in a node process took a full pass from 100-138 ms to 0.6-3.6 ms
+    (docs/architecture.md, "The garbage collector"). Objects made later are collected as
+    usual. slip_pipeline's process groups do the same (slip_bringup.core.realtime).
+    """
+    gc.collect()
+    gc.freeze()
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
