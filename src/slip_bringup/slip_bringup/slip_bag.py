@@ -75,6 +75,7 @@ from slip_bringup.core.playback import (
     wanted_subscribers,
 )
 from slip_bringup.core.qos import QosProfile
+from slip_bringup.core.realtime import freeze_startup_heap
 from slip_bringup.core.stop_flag import StopFlag
 
 PLAY_DEPTH = 1000
@@ -345,6 +346,7 @@ def cmd_record(args: argparse.Namespace, ros_args: list[str]) -> int:
             else make_executor(args.executor, context=context)
         )
         executor.add_node(node)
+        freeze_startup_heap()  # no 100 ms full GC passes over the start-up heap (realtime)
         spin = threading.Thread(target=_spin_quietly, args=(executor,), daemon=True)
         spin.start()
         _log(f"recording to {out} "
@@ -627,6 +629,7 @@ def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
                          reader.start_ns, stop.event) if args.follow else None
     executor = make_executor("events", context=context)  # parameter services, --follow
     executor.add_node(node)
+    freeze_startup_heap()  # no 100 ms full GC passes over the start-up heap (realtime)
     spin = threading.Thread(target=_spin_quietly, args=(executor,), daemon=True)
     spin.start()
     published = dict.fromkeys(playable, 0)
