@@ -71,6 +71,7 @@ from scipy.signal import find_peaks
 from shoe_contact.core.errors import ModelParameterError
 from shoe_contact.core.geometry import BeamGrid, FloatArray, spring_stiffness
 from shoe_contact.core.lugre import LugreNetwork, LugreParams
+from shoe_contact.core.lugre_mirror import MirroredLugreNetwork
 from shoe_contact.core.lugre_verlet import RunningIn, VerletLugreNetwork
 
 #: Fig. 3.4 fit, f(x, y) = p0 + p2 (x^2 + y^2) + p4 (x^4 + y^4) + p22 x^2 y^2, x, y in mm
@@ -116,6 +117,9 @@ class FingertipSetup:
     #: verlet scheme with the locally implicit friction kicks (``VerletLugreNetwork``
     #: ``implicit_friction``, docs "Session 5b"); False: the explicit-damping kicks
     implicit_friction: bool = False
+    #: integrate the y >= 0 half of the mirror-symmetric patch (``lugre_mirror``, docs
+    #: "Session 6"; verlet scheme, drive along x); False: the full network
+    mirror: bool = False
 
     def grid(self) -> BeamGrid:
         """Beams of the circular patch."""
@@ -151,19 +155,27 @@ class FingertipSetup:
                            fast_velocity=self.fast_velocity)
         return net, x, y
 
-    def build_network(self) -> tuple[LugreNetwork | VerletLugreNetwork, FloatArray, FloatArray]:
+    def build_network(self) -> tuple[LugreNetwork | VerletLugreNetwork | MirroredLugreNetwork,
+                                     FloatArray, FloatArray]:
         """The network of ``scheme`` at rest and the beam centres x, y."""
         net, x, y = self.build()
         if self.scheme == "exponential":
             if (self.sigma1_decay_velocity is not None or self.running_in is not None
-                    or self.implicit_friction):
+                    or self.implicit_friction or self.mirror):
                 raise ModelParameterError(
-                    "sigma1_decay_velocity, running_in and implicit_friction need scheme "
-                    "'verlet'")
+                    "sigma1_decay_velocity, running_in, implicit_friction and mirror need "
+                    "scheme 'verlet'")
             return net, x, y
         if self.scheme != "verlet":
             raise ModelParameterError(
                 f"scheme must be 'verlet' or 'exponential', got {self.scheme!r}")
+        if self.mirror:
+            if self.sigma1_decay_velocity is not None:
+                raise ModelParameterError("mirror supports the constant sigma1 only")
+            return (MirroredLugreNetwork(net.K, net.p, net.f_z, x, y,
+                                         step_factor=self.step_factor,
+                                         running_in=self.running_in,
+                                         implicit_friction=self.implicit_friction), x, y)
         return (VerletLugreNetwork(net.K, net.p, net.f_z, step_factor=self.step_factor,
                                    sigma1_decay_velocity=self.sigma1_decay_velocity,
                                    running_in=self.running_in,
@@ -224,7 +236,8 @@ def run_fingertip(
     mu_c_lvl = np.zeros(n)
     dist = np.zeros(n)
     w_load = net.f_z / float(net.f_z.sum())
-    track = isinstance(net, VerletLugreNetwork) and net.running_in is not None
+    track = (isinstance(net, VerletLugreNetwork | MirroredLugreNetwork)
+             and net.running_in is not None)
     if not track:
         mu_s_lvl[:] = setup.mu_s
         mu_c_lvl[:] = setup.mu_c
@@ -246,7 +259,7 @@ def run_fingertip(
         fr[k] = float(net.take_impulse()[:, 0].sum()) / (net.time - t_start)
         disp[k] = net.s[0]
         sf[k] = float(np.mean(slip))
-        if track and isinstance(net, VerletLugreNetwork):
+        if track and isinstance(net, VerletLugreNetwork | MirroredLugreNetwork):
             mus, muc = net.coefficients()
             mu_s_lvl[k] = float(w_load @ mus)
             mu_c_lvl[k] = float(w_load @ muc)
@@ -305,7 +318,7 @@ RUNNING_IN_STEP_FACTOR = 0.19
 RUNNING_IN_EXPLICIT_STEP_FACTOR = 0.047
 
 
-def running_in_setup(explicit_damping: bool = False) -> FingertipSetup:
+def running_in_setup(explicit_damping: bool = False, mirror: bool = False) -> FingertipSetup:
     """The fingertip with running-in friction identified against both Fig. 3.5(c) cycles.
 
     Table 3.1/3.2 as read (module docstring) except the two open values and the option:
@@ -314,13 +327,17 @@ def running_in_setup(explicit_damping: bool = False) -> FingertipSetup:
     Integrated with the locally implicit friction kicks (``implicit_friction``, session 5b)
     at ``RUNNING_IN_STEP_FACTOR``; ``explicit_damping=True`` gives the session-5 set (the
     explicit-damping kicks at their converged ``RUNNING_IN_EXPLICIT_STEP_FACTOR``, the
-    identification's integrator). docs/shoe_contact.md, "Session 5" and "Session 5b".
+    identification's integrator). ``mirror=True`` (implicit kicks only): the y >= 0 half of
+    the mirror-symmetric patch (``lugre_mirror``, session 6): half the cost, but it is the
+    symmetric orbit, which the full network leaves by a symmetry-breaking instability, and
+    its cycles are 7.8 N / 0.21 s against 5.6 N / 0.15 s (4-6 s): NOT the figures' setting.
+    docs/shoe_contact.md, "Session 5", "Session 5b" and "Session 6".
     """
     base = FingertipSetup()
     return FingertipSetup(
         youngs_modulus=RUNNING_IN_YOUNGS_MODULUS, sigma1_total=RUNNING_IN_SIGMA1_TOTAL,
         step_factor=(RUNNING_IN_EXPLICIT_STEP_FACTOR if explicit_damping
                      else RUNNING_IN_STEP_FACTOR),
-        implicit_friction=not explicit_damping,
+        implicit_friction=not explicit_damping, mirror=mirror and not explicit_damping,
         running_in=RunningIn(RUNNING_IN_RATIO * base.mu_s, RUNNING_IN_RATIO * base.mu_c,
                              RUNNING_IN_DISTANCE))

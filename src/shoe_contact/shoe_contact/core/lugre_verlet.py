@@ -386,28 +386,38 @@ def _advance_kernel_running_in(u: FloatArray, v: FloatArray, z: FloatArray, s: F
         _closing_kick(v, z, fs, c_mid, s1_mid, s0, s2, h2m, hh, impulse)
 
 
-#: Newton iterations of every local implicit kick (:func:`_local_kicks`), started from the
-#: previous speed; the reference solves to convergence, the kernel agrees with it to ~1e-12
-#: on a fast drag (test). Passed as an argument (a global would be frozen into numba's cache)
-LOCAL_NEWTON_ITERATIONS = 3
+#: Newton iterations of the local implicit kicks (:func:`_local_kick`): the loop stops when
+#: the largest Newton update of the patch is below ``LOCAL_NEWTON_TOLERANCE`` of the speed
+#: (+ 1e-3 v_s), after at most ``LOCAL_NEWTON_MAX_ITERATIONS`` updates. Newton converges
+#: quadratically, so the root after an update of 1e-4 is good to ~1e-8 or better: measured,
+#: the kernel equals the bisection reference to 5e-12 on a 10 ms fast drag at 1e-4, 1e-6 and
+#: 1e-10 alike (2.0, 2.1 and 3.0 updates per kick). Session 5b ran a fixed 3. Passed as
+#: arguments (a global would be frozen into numba's cache).
+LOCAL_NEWTON_TOLERANCE = 1e-4
+LOCAL_NEWTON_MAX_ITERATIONS = 8
 
 
 @_njit
-def _local_kicks(bv: FloatArray, z: FloatArray, rho: FloatArray, a_m: float, beta: float,
-                 s0_fz: FloatArray, muc: FloatArray, dmu: FloatArray, inv_vs2: float,
-                 v: FloatArray, iterations: int) -> None:
-    """Solve A v_i - β c_i(|v_i|) z_i = b_i for the tip velocity of every beam (implicit kick).
+def _local_kick(bv: FloatArray, z: FloatArray, rho: FloatArray, a_m: float, beta: float,
+                s0_fz: FloatArray, muc: FloatArray, dmu: FloatArray, inv_vs2: float,
+                v: FloatArray, c_out: FloatArray, tol: float, v_floor: float,
+                max_iterations: int) -> int:
+    """Solve A v_i - β c_i(|v_i|) z_i = b_i for every beam (one implicit kick); iterations.
 
     c(ρ) = σ0 ρ / (f_z g(ρ)), g(ρ) = μ_C + (μ_S - μ_C) e^{-(ρ/v_s)^2} (α = 2). For a given
     speed ρ = |v| the equation is linear, v = w(ρ) / A with w = b + β c(ρ) z, so it reduces
-    to the scalar φ(ρ) = A ρ - |w(ρ)| = 0, solved by Newton from the start-of-kick speed
-    ``rho`` (overwritten with the root; φ(0) = -|b| <= 0; φ' >= A - β κ_max > 0 under the
-    step cap of :func:`implicit_step_cap`, so the root is unique). ``bv``, ``z``, ``v`` are
-    (2, N) rows. Fixed iteration count (``iterations``), the beam loop innermost: LLVM
-    vectorises it.
+    to the scalar φ(ρ) = A ρ - |w(ρ)| = 0, solved by Newton from ``rho`` (the caller's
+    predictor; overwritten with the root). φ(0) = -|b| <= 0 and φ' >= A - β κ_max > 0 under
+    the step cap of :func:`implicit_step_cap`: one root. The Newton loop writes ``rho`` only
+    and stops when max_i |Δρ_i| / (ρ_i + ``v_floor``) <= ``tol`` over the whole patch (the
+    beam loop stays innermost and branch-free: LLVM vectorises it); then v = w(ρ)/A and
+    ``c_out`` = c(ρ), the rate the drift freezes. ``bv``, ``z``, ``v`` are (2, N) rows.
+    Returns the number of Newton updates.
     """
     n = rho.shape[0]
-    for _ in range(iterations):
+    done = 0
+    for _ in range(max_iterations):
+        worst = 0.0
         for b in range(n):
             r = rho[b]
             e = _exp_neg(r * r * inv_vs2)
@@ -422,31 +432,81 @@ def _local_kicks(bv: FloatArray, z: FloatArray, rho: FloatArray, a_m: float, bet
             wy = bv[1, b] + beta * c * zy
             wn = math.sqrt(wx * wx + wy * wy)
             dphi = a_m - beta * dc * (wx * zx + wy * zy) / max(wn, 1e-300)
-            rho[b] = max(r - (a_m * r - wn) / max(dphi, 0.05 * a_m), 0.0)
+            rn = max(r - (a_m * r - wn) / max(dphi, 0.05 * a_m), 0.0)
+            rho[b] = rn
+            c_out[b] = abs(rn - r) / (rn + v_floor)  # scratch: the relative update
+        # the stop test in its own loop: a max-reduction inside the Newton loop stopped its
+        # vectorisation (measured 3.5x slower per iteration)
+        for b in range(n):
+            worst = max(worst, c_out[b])
+        done += 1
+        if worst <= tol:
+            break
     inv_a = 1.0 / a_m
     for b in range(n):
         r = rho[b]
         c = s0_fz[b] * r / (muc[b] + dmu[b] * _exp_neg(r * r * inv_vs2))
+        c_out[b] = c
         v[0, b] = (bv[0, b] + beta * c * z[0, b]) * inv_a
         v[1, b] = (bv[1, b] + beta * c * z[1, b]) * inv_a
+    return done
+
+
+@_njit
+def _spring_force_signed(u: FloatArray, s_x: float, s_y: float, k_b: float, ei: IntArray,
+                         ej: IntArray, ec: FloatArray, es: FloatArray, rd: FloatArray,
+                         out: FloatArray) -> None:
+    """-k_b (u - s) - K u like :func:`_spring_force`, with a y sign per edge (mirror ghosts).
+
+    Edge e couples beam a = ei[e] to beam b = ej[e] or, for es[e] = -1, to b's mirror image
+    R u_b (R = diag(1, -1)): d = u_a - R u_b, f = C d, F_a -= f, F_b += R f
+    (:mod:`shoe_contact.core.lugre_mirror`). es = 1 everywhere is the ordinary network.
+    """
+    n = u.shape[1]
+    for b in range(n):
+        ux = u[0, b]
+        uy = u[1, b]
+        out[0, b] = -k_b * (ux - s_x) - (rd[0, b] * ux + rd[1, b] * uy)
+        out[1, b] = -k_b * (uy - s_y) - (rd[1, b] * ux + rd[2, b] * uy)
+    for e in range(ei.shape[0]):
+        a = ei[e]
+        b = ej[e]
+        sg = es[e]
+        dx = u[0, a] - u[0, b]
+        dy = u[1, a] - sg * u[1, b]
+        fx = ec[0, e] * dx + ec[1, e] * dy
+        fy = ec[1, e] * dx + ec[2, e] * dy
+        out[0, a] -= fx
+        out[1, a] -= fy
+        out[0, b] += fx
+        out[1, b] += sg * fy
 
 
 @_njit
 def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
                              s_dot: FloatArray, h: float, steps: int, ei: IntArray,
-                             ej: IntArray, ec: FloatArray, rd: FloatArray, f_z: FloatArray,
-                             params: FloatArray, impulse: FloatArray, dist: FloatArray,
-                             run_in: FloatArray, iterations: int) -> None:
-    """``steps`` steps of the locally implicit friction kicks, in place.
+                             ej: IntArray, ec: FloatArray, es: FloatArray, rd: FloatArray,
+                             f_z: FloatArray, params: FloatArray, impulse: FloatArray,
+                             dist: FloatArray, run_in: FloatArray, tol: float,
+                             max_iterations: int) -> int:
+    """``steps`` steps of the locally implicit friction kicks, in place; Newton updates.
 
-    :class:`VerletLugreNetwork` with ``implicit_friction=True``; arguments as
-    :func:`_advance_kernel_running_in` (constant coefficients: ``run_in`` = [μ_S, μ_C, 0],
-    ``dist`` then only accumulates) and ``iterations``, the Newton iterations of every kick.
+    :class:`VerletLugreNetwork` with ``implicit_friction=True``. u, v, z, impulse (2, N)
+    rows, edges as :func:`_spring_force_signed`, ``params`` as :func:`_advance_kernel`,
+    ``run_in`` = [μ_S0, μ_C0, 1/d_c] ([μ_S, μ_C, 0]: constant; ``dist`` then only
+    accumulates), ``tol`` / ``max_iterations`` of the Newton loop (:func:`_local_kick`).
+    Returns the total Newton updates of the 2 ``steps`` kicks.
 
-    Per step: implicit half kick (:func:`_local_kicks`, spring force and bristle z at the
-    start), drift u' = u + h v*, z' exact for c(|v*|) frozen, s' = s + h ṡ; spring force at
-    u'; implicit half kick at (F_s(u'), z'). Friction impulse h/2 (f_f(v*, z) + f_f(v', z')),
-    the momentum actually exchanged in the two kicks.
+    Per step: implicit half kick (spring force and bristle z at the start), drift
+    u' = u + h v*, z' exact for c(|v*|) frozen, s' = s + h ṡ; spring force at u'; implicit
+    half kick at (F_s(u'), z'). Friction impulse h/2 (f_f(v*, z) + f_f(v', z')), the momentum
+    the two kicks exchange. The running-in weight e^{-d/d_c} is carried per beam and
+    multiplied by e^{-h ρ / d_c} every step (a 3-term series: h ρ / d_c < 1e-3 here, error
+    < 1e-13 of the weight) instead of one exponential of d per beam and step. The drift
+    freezes the rate c(ρ*) the kick returns (ρ* = |v*| to the Newton tolerance). Newton
+    predictors (linear extrapolation: the two half kicks of a step change v by about the
+    same): the first kick starts from |2 v' - v*| of the previous step, the second from
+    |2 v* - v|.
     """
     m, k_b, s0, s1, s2 = params[0], params[1], params[2], params[3], params[4]
     mu_s, mu_c, v_s = params[5], params[6], params[7]
@@ -456,39 +516,61 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
     a_m = m + hh * (s1 + s2)  # A = m + h/2 (σ1 + σ2)
     beta = hh * s1  # β = h/2 σ1
     inv_vs2 = 1.0 / (v_s * v_s)
+    v_floor = 1e-3 * v_s  # speed below which the Newton stop counts |Δρ| absolutely
+    hdc = h * inv_dc
     s0_fz = np.empty(n)
+    wrun = np.empty(n)
     for b in range(n):
         s0_fz[b] = s0 / f_z[b]
+        wrun[b] = math.exp(-dist[b] * inv_dc)
     fs = np.empty((2, n))
     bv = np.empty((2, n))
     vn = np.empty((2, n))
+    pv = v.copy()  # v* of the previous step (predictor)
     rho = np.empty(n)
+    rp = np.empty(n)  # predictor of the second kick
+    cst = np.empty(n)
     muc = np.empty(n)
     dmu = np.empty(n)
-    _spring_force(u, s[0], s[1], k_b, ei, ej, ec, rd, fs)
+    updates = 0
+    _spring_force_signed(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs)
     for _ in range(steps):
         for b in range(n):
             # (running-in) μ_S(d), μ_C(d) frozen over the step at the start-of-step distance
-            w = _exp_neg(dist[b] * inv_dc)
+            w = wrun[b]
             mc = mu_c - (mu_c - mu_c0) * w
             muc[b] = mc
             dmu[b] = (mu_s - (mu_s - mu_s0) * w) - mc
+        for b in range(n):
             bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
             bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
-            rho[b] = math.sqrt(v[0, b] * v[0, b] + v[1, b] * v[1, b])
-        _local_kicks(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, iterations)
+            px = 2.0 * v[0, b] - pv[0, b]
+            py = 2.0 * v[1, b] - pv[1, b]
+            rho[b] = math.sqrt(px * px + py * py)
+        updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst, tol,
+                               v_floor, max_iterations)
         for b in range(n):
             vx = vn[0, b]
             vy = vn[1, b]
             # friction of this kick, f_f(v*, z) = F_s - 2 m (v* - v) / h: its impulse h/2 f_f
             impulse[0, b] += hh * fs[0, b] - m * (vx - v[0, b])
             impulse[1, b] += hh * fs[1, b] - m * (vy - v[1, b])
+            px = 2.0 * vx - v[0, b]
+            py = 2.0 * vy - v[1, b]
+            rp[b] = math.sqrt(px * px + py * py)
             v[0, b] = vx
             v[1, b] = vy
-            q = vx * vx + vy * vy
-            sp_ = math.sqrt(q)
-            c = s0_fz[b] * sp_ / (muc[b] + dmu[b] * _exp_neg(q * inv_vs2))
+            pv[0, b] = vx
+            pv[1, b] = vy
+        for b in range(n):
+            sp_ = rho[b]
             dist[b] += h * sp_
+            x = hdc * sp_
+            wrun[b] *= 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0)))
+        for b in range(n):
+            c = cst[b]
+            vx = v[0, b]
+            vy = v[1, b]
             ch = c * h
             a = _exp_neg(ch)
             phi = h * (1.0 - 0.5 * ch + ch * ch * (1.0 / 6.0)) if ch < 1e-3 else (
@@ -497,19 +579,21 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
             u[1, b] += h * vy
             z[0, b] = a * z[0, b] + phi * vx
             z[1, b] = a * z[1, b] + phi * vy
-            rho[b] = sp_
         s[0] += h * s_dot[0]
         s[1] += h * s_dot[1]
-        _spring_force(u, s[0], s[1], k_b, ei, ej, ec, rd, fs)
+        _spring_force_signed(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs)
         for b in range(n):
             bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
             bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
-        _local_kicks(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, iterations)
+            rho[b] = rp[b]
+        updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst, tol,
+                               v_floor, max_iterations)
         for b in range(n):
             impulse[0, b] += hh * fs[0, b] - m * (vn[0, b] - v[0, b])
             impulse[1, b] += hh * fs[1, b] - m * (vn[1, b] - v[1, b])
             v[0, b] = vn[0, b]
             v[1, b] = vn[1, b]
+    return updates
 
 
 @dataclass(frozen=True)
@@ -762,6 +846,7 @@ class VerletLugreNetwork:
         compiled: bool = True,
         running_in: RunningIn | None = None,
         implicit_friction: bool = False,
+        edges: tuple[IntArray, IntArray, FloatArray, FloatArray, FloatArray] | None = None,
     ) -> None:
         """Create the network at rest.
 
@@ -778,6 +863,11 @@ class VerletLugreNetwork:
             implicit_friction: the locally implicit kicks (class docstring, "Locally
                 implicit friction"); False (default): the kick-drift-kick scheme of the
                 module docstring. Constant σ1 only (``sigma1_decay_velocity`` None).
+            edges: the compiled kernel's spring edges (i, j, c (E, 3), r (N, 3), y sign
+                (E,)) when they are not those of ``spring_edges(stiffness)``: the mirror
+                half of :mod:`shoe_contact.core.lugre_mirror` (sign -1: the edge couples
+                beam i to the mirror image of beam j). ``implicit_friction`` only; the
+                numpy reference applies ``stiffness`` itself.
 
         Raises:
             ModelParameterError: invalid parameters, step factor or v_d.
@@ -807,9 +897,19 @@ class VerletLugreNetwork:
         self.v_d = v_d
         #: the kernel covers α = 2 only (Table 3.2); other α run the numpy reference
         self.compiled = compiled and params.alpha == 2.0
-        self._ei, self._ej, ec, rd = spring_edges(self.K)
+        if edges is None:
+            self._ei, self._ej, ec, rd = spring_edges(self.K)
+            self._es = np.ones(self._ei.size)
+        else:
+            if not self.implicit_friction:
+                raise ModelParameterError("explicit spring edges need implicit_friction")
+            self._ei, self._ej, ec, rd, es = edges
+            self._es = np.ascontiguousarray(es, dtype=float)
         self._ec = np.ascontiguousarray(ec.T)
         self._rd = np.ascontiguousarray(rd.T)
+        #: Newton updates and local kicks of the compiled implicit kernel since construction
+        self.newton_updates = 0
+        self.kicks = 0
         #: [m] sliding distance d_i = ∫|u̇_i| dt of every beam (advanced with ``running_in`` only)
         self.distance = np.zeros(self.n)
         self._run_in = (np.zeros(3) if running_in is None else np.array(
@@ -873,10 +973,11 @@ class VerletLugreNetwork:
                 [self.p.mu_s, self.p.mu_c, 0.0])
             dist = self.distance if self.running_in is not None else np.zeros(self.n)
             if self.compiled:
-                _advance_kernel_implicit(self._u, self._v, self._z, self.s, sd, h, steps,
-                                         self._ei, self._ej, self._ec, self._rd, self.f_z,
-                                         self._params, self._impulse, dist, run_in,
-                                         LOCAL_NEWTON_ITERATIONS)
+                self.newton_updates += _advance_kernel_implicit(
+                    self._u, self._v, self._z, self.s, sd, h, steps, self._ei, self._ej,
+                    self._ec, self._es, self._rd, self.f_z, self._params, self._impulse, dist,
+                    run_in, LOCAL_NEWTON_TOLERANCE, LOCAL_NEWTON_MAX_ITERATIONS)
+                self.kicks += 2 * steps
             else:
                 advance_reference_implicit(self.u, self.v, self.z, self.s, sd, h, steps,
                                            self.K, self.f_z, self.p, self.impulse, dist,
