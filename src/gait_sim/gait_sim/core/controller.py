@@ -110,6 +110,7 @@ class GaitParams:
     retraction: float = 0.12           # [rad] extra swing-thigh retraction over late swing at
     retraction_slope: float = 0.3      # 1.2 m/s, plus this [rad s/m] per m/s faster (less
     retraction_min: float = 0.1        # when slower, down to retraction_min [rad])
+    retraction_start: float = 0.85     # [-] swing phase where the retraction ramp (0.1 long) starts
     clearance_ankle: float = 0.1       # [rad] minimum swing ankle dorsiflexion after toe-off
     kp_knee_preswing: float = 100.0    # trailing stance knee after the other heel strike (0: off)
     kd_knee_preswing: float = 10.0
@@ -119,6 +120,17 @@ class GaitParams:
     preswing_phase_rate: float = 1.0   # [-] rate at which the trailing stance leg's knee/ankle
     # reference runs through pre-swing (phase > 0.5): < 1 delays the toe-off posture (1: the
     # reference's timing, the default)
+    ds_transfer: float = 0.0           # [-] phase span over which the trailing leg hands its
+    # share of the body weight to the leading leg after the other heel strike (double-stance
+    # weight-transfer law, in the spirit of the seed's double-stance controller (4.3)-(4.4));
+    # 0: off (the default; the trailing foot rolls off when it reaches its toe-off posture)
+    ds_transfer_gain: float = 1.0      # [N/N] virtual floor force per N of trailing-load error
+    ds_transfer_shape: float = 1.0     # [-] trailing share of the load (1 - s)^shape, s: 0 -> 1
+    ds_transfer_plateau: float = 1.0   # [-] ... capped at this share: min(plateau, (1 - s)^shape)
+    ds_transfer_bw: float = 0.0        # [-] load the share applies to: (1 - w) x the total
+    # vertical floor load + w x body weight (0: the total; 1: body weight)
+    ds_transfer_ki: float = 0.0        # [1/s] integral gain on the trailing-load error
+    ds_transfer_knee: float = 1.0      # [-] x the knee part of J_pᵀ f (0: the ankle alone pushes)
 
     scale_with_speed: bool = True      # scale the thigh excursion with sqrt(v / v_ref)
     dynamic_similarity: bool = True    # scale stride time and excursion with the leg length
@@ -151,6 +163,15 @@ class ControllerState:
     reaction_start: float = -1.0
     toe_off_x: dict[str, float] = field(default_factory=lambda: {"left": 0.0, "right": 0.0})
     step_target_x: float = 0.0             # [m] touch-down x of the compensatory step
+    ds_force: dict[str, float] = field(default_factory=lambda: {"left": 0.0, "right": 0.0})
+    # integral part of the double-stance weight-transfer force [N] (GaitParams.ds_transfer_ki)
+    ds_t: float = -1.0                     # time of its last update
+    ds_off: bool = False                   # the lead foot slips: no weight transfer (S4)
+
+
+# thigh, shank length and the toe point (a, b) in the foot frame (the sole's last point) of
+# the default subject (config/subject.yaml) and 0.27 m shoe; Walker passes its own
+DEFAULT_SEGMENTS = (0.429, 0.4305, 0.22, -0.042081772816868535)
 
 
 class GaitController:
@@ -158,8 +179,23 @@ class GaitController:
 
     def __init__(self, ref: GaitReference, params: GaitParams,
                  leg_length: float = 0.9283, body_mass: float = 75.0,
-                 height: float = 1.75) -> None:
+                 height: float = 1.75,
+                 segments: tuple[float, float, float, float] = DEFAULT_SEGMENTS) -> None:
+        """Set up the controller.
+
+        Args:
+            ref: normative joint curves.
+            params: gains and gait shape.
+            leg_length: hip-to-sole length of the straight leg [m].
+            body_mass: [kg].
+            height: body height [m].
+            segments: ``(thigh length, shank length, a, b)`` with ``(a, b)`` the foot-frame
+                toe point (the lever of the double-stance weight-transfer law,
+                :attr:`GaitParams.ds_transfer`).
+        """
         self.ref = ref
+        self.segments = tuple(float(x) for x in segments)
+        self.body_weight = body_mass * 9.81
         self.leg_length = leg_length
         self.height = height
         self.gain_scale = body_mass * leg_length / (75.0 * 0.9283)
@@ -213,7 +249,9 @@ class GaitController:
             1.0 if st.swing["left"] else 0.0, 1.0 if st.swing["right"] else 0.0,
             -1.0 if not st.reacting else (0.0 if st.reacting == "left" else 1.0),
             st.reaction_start, ankle_x[0], ankle_x[1], normal_load[0], normal_load[1],
-            self._thigh_mean, self.gain_scale, self.leg_length, st.step_target_x])
+            self._thigh_mean, self.gain_scale, self.leg_length, st.step_target_x,
+            *self.segments, self.body_weight, st.ds_force["left"], st.ds_force["right"],
+            1.0 if st.ds_off else 0.0])
         assert self._kernel_tables is not None
         out: Array = kernels.gait_torques(q, v, com, com_vel, state, self._kernel_par,
                                           self._kernel_tables)
@@ -261,7 +299,9 @@ class GaitController:
         for side in SIDES:
             phi = self.phase(side, t)
             if (not st.swing[side] and side != st.lead
-                    and phi >= self.toe_off_phase and normal_load[side] < 200.0):
+                    and phi >= self.toe_off_phase and normal_load[side] < 200.0
+                    and (p.ds_transfer <= 0.0 or phi >= 0.5 + p.ds_transfer
+                         or normal_load[side] <= 0.0)):
                 st.swing[side] = True
                 events.append((side, "toe_off"))
                 if ankle_x is not None:
@@ -327,7 +367,69 @@ class GaitController:
         if st.reacting and t - st.reaction_start > p.reaction_refractory:
             st.slip_onset[st.reacting] = -1.0
             st.reacting = ""
+        if p.ds_transfer > 0.0:
+            # the law is the double-stance controller of normal gait (S2): once the lead foot
+            # slips (S4, the truth's confirmed slide) the trailing leg gets no transfer target
+            st.ds_off = slipping[st.lead]
+            # integral part of the weight-transfer law, on the loads the torques will see
+            dt = t - st.ds_t if st.ds_t >= 0.0 else 0.0
+            st.ds_t = t
+            for side in SIDES:
+                phi = self.phase(side, t)
+                if (st.swing[side] or side == st.lead or st.reacting or st.ds_off or phi <= 0.5
+                        or p.ds_transfer_ki <= 0.0 or normal_load[side] <= 0.0):
+                    st.ds_force[side] = 0.0
+                    continue
+                err, total = self._transfer_error(side, phi, normal_load)
+                # anti-windup: the integral only adds push (the early surplus of the
+                # trailing load, the push-off peak, is the proportional part's)
+                st.ds_force[side] = min(max(st.ds_force[side] + p.ds_transfer_ki * dt * err,
+                                            0.0), total)
         return events
+
+    def _transfer_error(self, side: str, phi: float,
+                        normal_load: dict[str, float]) -> tuple[float, float]:
+        """Trailing-load error ``F_target - F_trail`` of the weight-transfer law, and the total."""
+        p = self.p
+        s = min(max((phi - 0.5) / p.ds_transfer, 0.0), 1.0)
+        total = normal_load["left"] + normal_load["right"]
+        share = 1.0 - s
+        if p.ds_transfer_shape != 1.0:
+            share = share ** p.ds_transfer_shape
+        share = min(share, p.ds_transfer_plateau)
+        w = p.ds_transfer_bw
+        load = (1.0 - w) * total + w * self.body_weight
+        return share * load - normal_load[side], total
+
+    def _weight_transfer(self, side: str, phi: float, th: list[float], x_hip: float,
+                         normal_load: dict[str, float]) -> tuple[float, float]:
+        """Double-stance weight transfer: trailing knee and ankle torques (before gain scaling).
+
+        After the other heel strike (trailing phase 0.5) the trailing leg's share of the
+        total vertical floor load F (or of the body weight, or a blend: ``ds_transfer_bw``)
+        follows ``min(plateau, (1 - s)^shape)``, ``s = (φ - 0.5) / ds_transfer`` going
+        0 -> 1. The load error e gives a virtual vertical floor force
+        ``f = gain e + k_i ∫ e dt`` (the integral kept in the controller state) at the toe
+        point ``p`` of the trailing foot (the point it rolls on in pre-swing), realised through
+        the Jacobian transpose of the leg below the hip: with ``z_p`` the point's height, the
+        joint torques that hold a floor force f at p are ``Bᵀτ = -J_pᵀ f`` on the foot and
+        shank angles, i.e. ``τ_ankle = -f (x_p - x_ankle)`` and ``τ_knee = f (x_p - x_knee)``
+        (positive f pushes the foot into the floor: ankle plantarflexion, knee extension
+        while the knee is ahead of the toe). The hip part is left to the stance hips' torso
+        law. Returned divided by the gain scale, so that after the controller's body-size
+        scaling they are the physical torques.
+        """
+        p = self.p
+        err, total = self._transfer_error(side, phi, normal_load)
+        f = p.ds_transfer_gain * err + self.state.ds_force[side]
+        f = min(max(f, -total), total)
+        l_thigh, l_shank, a, b = self.segments
+        th_thigh, th_shank, th_foot = th[THIGH[side]], th[SHANK[side]], th[FOOT[side]]
+        x_knee = x_hip - l_thigh * math.sin(th_thigh)
+        x_ankle = x_knee - l_shank * math.sin(th_shank)
+        x_p = x_ankle + a * math.cos(th_foot) + b * math.sin(th_foot)
+        g = self.gain_scale
+        return p.ds_transfer_knee * f * (x_p - x_knee) / g, -f * (x_p - x_ankle) / g
 
     def torques(self, t: float, q: Array, v: Array, com: Array, com_vel: Array,
                 ankle_x: dict[str, float],
@@ -353,6 +455,7 @@ class GaitController:
             hip_i, knee_i, ankle_i = JOINT_INDEX[side]
             phi = self.phase(side, t)
             pre_rate = 1.0
+            ds_knee = ds_ankle = 0.0
             if st.swing[side]:
                 ph = min(phi + p.swing_lead, 1.0)
             elif side != st.lead and phi > 0.5 and p.preswing_phase_rate != 1.0:
@@ -388,7 +491,7 @@ class GaitController:
                                                                        - p.commanded_speed(t))
                 retraction = max(p.retraction + p.retraction_slope
                                  * (p.commanded_speed(t) - 1.2), p.retraction_min)
-                target += retraction * min(max((phi - 0.85) / 0.1, 0.0), 1.0)
+                target += retraction * min(max((phi - p.retraction_start) / 0.1, 0.0), 1.0)
                 kp_h, kd_h = p.kp_swing_hip, p.kd_swing_hip
                 if st.reacting == stance_side:
                     # compensatory step (ch. 6.4/6.7): a fast, short step that lands the foot
@@ -423,12 +526,17 @@ class GaitController:
                     if p.kp_ankle_preswing > 0.0:
                         kp_a += r * (p.kp_ankle_preswing - kp_a)
                         kd_a += r * (p.kd_ankle_preswing - kd_a)
+                    if (p.ds_transfer > 0.0 and not st.reacting and not st.ds_off
+                            and normal_load[side] > 0.0):
+                        ds_knee, ds_ankle = self._weight_transfer(side, phi, th, float(q[0]),
+                                                                  normal_load)
                 if st.reacting == side:
                     # slipping leg: knee flexors and hip extensors pull the foot back
                     knee_d, knee_r = knee_d + p.reaction_knee_flexion * p.reaction_gain, 0.0
                     pull_back[side] = p.reaction_hip_torque * p.reaction_gain
-            tau[knee_i] = kp_k * (knee_d - knee) + kd_k * (knee_r * rate - knee_v)
-            tau[ankle_i] = kp_a * (ankle_d - ankle) + kd_a * (ankle_r * rate - ankle_v)
+            tau[knee_i] = kp_k * (knee_d - knee) + kd_k * (knee_r * rate - knee_v) + ds_knee
+            tau[ankle_i] = (kp_a * (ankle_d - ankle) + kd_a * (ankle_r * rate - ankle_v)
+                            + ds_ankle)
             kp[knee_i], kd[knee_i] = kp_k, kd_k
             kp[ankle_i], kd[ankle_i] = kp_a, kd_a
         # stance hips hold the HAT: their torques act +τ on the HAT pitch

@@ -465,19 +465,24 @@ CONTROL_FIELDS = (
     "clearance_width", "retraction", "retraction_slope", "retraction_min", "clearance_ankle",
     "kp_knee_preswing", "kd_knee_preswing", "kp_ankle_preswing", "kd_ankle_preswing",
     "preswing_ramp", "step_lift_knee", "step_knee", "step_kp_hip", "step_kd_hip",
-    "reaction_knee_flexion", "preswing_phase_rate")
+    "reaction_knee_flexion", "preswing_phase_rate", "ds_transfer", "ds_transfer_gain",
+    "ds_transfer_shape", "ds_transfer_plateau", "ds_transfer_bw", "retraction_start",
+    "ds_transfer_knee")
 (P_HAT_LEAN, P_KP_TORSO, P_KD_TORSO, P_KP_SWING_HIP, P_KD_SWING_HIP, P_KP_KNEE, P_KD_KNEE,
  P_KP_KNEE_ST, P_KD_KNEE_ST, P_KP_ANKLE, P_KD_ANKLE, P_KP_ANKLE_SW, P_KD_ANKLE_SW, P_C_D, P_C_V,
  P_D_REF, P_REACTION_GAIN, P_MAX_TORQUE, P_LIFT_TIME, P_REACTION_HIP, P_SWING_LEAD,
  P_CLEAR_KNEE, P_CLEAR_WIDTH, P_RETRACTION, P_RETRACTION_SLOPE, P_RETRACTION_MIN,
  P_CLEAR_ANKLE, P_KP_KNEE_PRE, P_KD_KNEE_PRE, P_KP_ANKLE_PRE, P_KD_ANKLE_PRE,
  P_PRESWING_RAMP, P_STEP_LIFT_KNEE, P_STEP_KNEE, P_STEP_KP_HIP,
- P_STEP_KD_HIP, P_REACTION_KNEE, P_PRESWING_RATE) = range(len(CONTROL_FIELDS))
+ P_STEP_KD_HIP, P_REACTION_KNEE, P_PRESWING_RATE, P_DS_TRANSFER, P_DS_GAIN,
+ P_DS_SHAPE, P_DS_PLATEAU, P_DS_BW, P_RETRACTION_START,
+ P_DS_KNEE) = range(len(CONTROL_FIELDS))
 # controller state vector ``st`` of :func:`gait_torques`
 (S_T, S_T_HS, S_PERIOD, S_V_CMD, S_AMP, S_LEAD, S_SWING_L, S_SWING_R, S_REACTING,
  S_REACTION_START, S_ANKLE_L, S_ANKLE_R, S_LOAD_L, S_LOAD_R, S_THIGH_MEAN, S_GAIN_SCALE,
- S_LEG_LENGTH, S_STEP_X) = range(18)
-STATE_SIZE = 18
+ S_LEG_LENGTH, S_STEP_X, S_THIGH_LEN, S_SHANK_LEN, S_TOE_A, S_TOE_B, S_BODY_WEIGHT,
+ S_DS_FORCE_L, S_DS_FORCE_R, S_DS_OFF) = range(26)
+STATE_SIZE = 26
 # reference channels of ``tables``
 TAB_KNEE, TAB_ANKLE, TAB_THIGH = range(3)
 # link indices (multibody): HAT, thigh, shank, foot per side
@@ -513,7 +518,10 @@ def gait_torques(q: Array, v: Array, com: Array, com_vel: Array, st: Array, par:
         st: controller state (STATE_SIZE,), ``S_*`` indices: time, lead heel-strike time,
             stride time, commanded speed, thigh amplitude scale, lead side (0 left, 1 right),
             swing flags, reacting side (-1 none), reaction start, ankle x and normal load per
-            side, reference thigh mean, gain scale, leg length, compensatory step target x.
+            side, reference thigh mean, gain scale, leg length, compensatory step target x,
+            thigh and shank length, the toe point (a, b) in the foot frame, body weight,
+            integral weight-transfer force per side, 1 when the lead foot slips (no
+            weight transfer).
         par: gains in CONTROL_FIELDS order.
         tables: reference tables (3 channels knee/ankle/thigh, value/rate, TABLE_SIZE + 1).
     """
@@ -539,6 +547,8 @@ def gait_torques(q: Array, v: Array, com: Array, com_vel: Array, st: Array, par:
         om_thigh = v[2 + _THIGH[side]]
         phi = base if side == lead else base + 0.5
         pre_rate = 1.0
+        ds_knee = 0.0
+        ds_ankle = 0.0
         if swing:
             ph = phi + par[P_SWING_LEAD]
             if ph > 1.0:
@@ -572,7 +582,7 @@ def gait_torques(q: Array, v: Array, com: Array, com_vel: Array, st: Array, par:
             target = thigh_d - par[P_C_D] * (d - par[P_D_REF]) - par[P_C_V] * (com_vel[0] - v_cmd)
             retraction = max(par[P_RETRACTION] + par[P_RETRACTION_SLOPE] * (v_cmd - 1.2),
                              par[P_RETRACTION_MIN])
-            target += retraction * min(max((phi - 0.85) / 0.1, 0.0), 1.0)
+            target += retraction * min(max((phi - par[P_RETRACTION_START]) / 0.1, 0.0), 1.0)
             kp_h = par[P_KP_SWING_HIP]
             kd_h = par[P_KD_SWING_HIP]
             if reacting == stance_side:
@@ -608,12 +618,35 @@ def gait_torques(q: Array, v: Array, com: Array, com_vel: Array, st: Array, par:
                 if par[P_KP_ANKLE_PRE] > 0.0:
                     kp_a += r * (par[P_KP_ANKLE_PRE] - kp_a)
                     kd_a += r * (par[P_KD_ANKLE_PRE] - kd_a)
+                if (par[P_DS_TRANSFER] > 0.0 and reacting < 0 and st[S_DS_OFF] < 0.5
+                        and st[S_LOAD_L + side] > 0.0):
+                    # double-stance weight transfer (GaitController._weight_transfer)
+                    s_ds = min(max((phi - 0.5) / par[P_DS_TRANSFER], 0.0), 1.0)
+                    ds_total = st[S_LOAD_L] + st[S_LOAD_R]
+                    share = 1.0 - s_ds
+                    if par[P_DS_SHAPE] != 1.0:
+                        share = share ** par[P_DS_SHAPE]
+                    share = min(share, par[P_DS_PLATEAU])
+                    w_bw = par[P_DS_BW]
+                    ds_load = (1.0 - w_bw) * ds_total + w_bw * st[S_BODY_WEIGHT]
+                    f_ds = (par[P_DS_GAIN] * (share * ds_load - st[S_LOAD_L + side])
+                            + st[S_DS_FORCE_L + side])
+                    f_ds = min(max(f_ds, -ds_total), ds_total)
+                    x_knee = q[0] - st[S_THIGH_LEN] * math.sin(th_thigh)
+                    x_ankle = x_knee - st[S_SHANK_LEN] * math.sin(q[2 + _SHANK[side]])
+                    th_foot = q[2 + _FOOT[side]]
+                    x_p = (x_ankle + st[S_TOE_A] * math.cos(th_foot)
+                           + st[S_TOE_B] * math.sin(th_foot))
+                    gs = st[S_GAIN_SCALE]
+                    ds_knee = par[P_DS_KNEE] * f_ds * (x_p - x_knee) / gs
+                    ds_ankle = -f_ds * (x_p - x_ankle) / gs
             if reacting == side:
                 knee_d = knee_d + par[P_REACTION_KNEE] * par[P_REACTION_GAIN]
                 knee_r = 0.0
                 pull_back[side] = par[P_REACTION_HIP] * par[P_REACTION_GAIN]
-        out[0, knee_i] = kp_k * (knee_d - knee) + kd_k * (knee_r * rate - knee_v)
-        out[0, ankle_i] = kp_a * (ankle_d - ankle) + kd_a * (ankle_r * rate - ankle_v)
+        out[0, knee_i] = kp_k * (knee_d - knee) + kd_k * (knee_r * rate - knee_v) + ds_knee
+        out[0, ankle_i] = (kp_a * (ankle_d - ankle) + kd_a * (ankle_r * rate - ankle_v)
+                           + ds_ankle)
         out[1, knee_i] = kp_k
         out[2, knee_i] = kd_k
         out[1, ankle_i] = kp_a

@@ -93,6 +93,14 @@ def gait_override_error(gait: dict[str, float]) -> str | None:
     toe_off = float(gait.get("toe_off_phase", 0.64))
     if not toe_off <= 0.75:
         return f"gait.toe_off_phase {toe_off} above 0.75"
+    # the double-stance weight-transfer law (GaitParams.ds_transfer) and the retraction start
+    ranges = {"ds_transfer": (0.0, 0.3), "ds_transfer_gain": (0.0, 5.0),
+              "ds_transfer_ki": (0.0, 5000.0), "ds_transfer_shape": (0.1, 5.0),
+              "ds_transfer_plateau": (0.05, 1.0), "ds_transfer_bw": (0.0, 1.0),
+              "ds_transfer_knee": (-1.0, 1.0), "retraction_start": (0.6, 0.95)}
+    for key, (lo, hi) in ranges.items():
+        if key in gait and not lo <= float(gait[key]) <= hi:
+            return f"gait.{key} {gait[key]} outside {lo}..{hi}"
     return None
 
 

@@ -38,8 +38,10 @@ class Walker:
         self.biped = PlanarBiped(subject)
         self.sole = sole
         self.ref = ref or GaitReference.load()
-        self.controller = GaitController(self.ref, gait, subject.leg_length, subject.mass,
-                                         subject.height)
+        self.controller = GaitController(
+            self.ref, gait, subject.leg_length, subject.mass, subject.height,
+            (subject.thigh_length, subject.shank_length, float(sole.local[-1, 0]),
+             float(sole.local[-1, 1])))
         n = sole.local.shape[0]
         self.integrator = Integrator(self.biped, sole, floor,
                                      PointContact(2 * n, contact or ContactParams()), dt,
