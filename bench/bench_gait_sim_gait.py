@@ -2,7 +2,9 @@
 (2018) reference, vertical GRF, required COF, heel-strike skid and impact on the dry floor,
 and the benchmark slips (x_s, peak ẋ_s, outcome).
 
-Run: python bench/bench_gait_sim_gait.py [--duration 10] [--workers 2]
+Run: python bench/bench_gait_sim_gait.py [--duration 10] [--workers 2] [--speeds 1.0,1.2,1.5]
+    [--gait NAME=VALUE ...]   (GaitParams overrides, e.g. the double-stance weight-transfer
+    law of docs/gait_sim.md, "Double stance", session 6)
 """
 
 from __future__ import annotations
@@ -21,8 +23,10 @@ from gait_sim.core.trial import SlipConfig, Trial, TrialConfig
 BW = 75.0 * 9.81
 
 
-def normal_walk(speed: float, duration: float) -> dict[str, Any]:
-    tr = Trial(TrialConfig(duration=duration, rate=1000.0, speed=speed, noisy=False))
+def normal_walk(speed: float, duration: float,
+                gait: dict[str, float] | None = None) -> dict[str, Any]:
+    tr = Trial(TrialConfig(duration=duration, rate=1000.0, speed=speed, noisy=False,
+                           gait=dict(gait or {})))
     t, ja, fz, fx, inc = [], [], [], [], []
     feet: dict[str, list[tuple[float, ...]]] = {"left": [], "right": []}
     hs: list[float] = []
@@ -95,6 +99,7 @@ def heel_strikes(feet: dict[str, list[tuple[float, ...]]]) -> dict[str, float]:
     over the first 45 % of stance) and its time, and the lowest GRF over 3-30 % of stance.
     """
     skid, peak_v, v0, f10, p1, p1_at, dip, dip_at = ([] for _ in range(8))
+    short = 0
     for rows in feet.values():
         a = np.array(rows)
         tt, on, fn, xd, xs = a[:, 0], a[:, 1] > 0.5, a[:, 2] / BW, a[:, 3], a[:, 4]
@@ -102,6 +107,8 @@ def heel_strikes(feet: dict[str, list[tuple[float, ...]]]) -> dict[str, float]:
         ends = np.flatnonzero(~on[1:] & on[:-1]) + 1
         for k in starts:
             later = ends[ends > k]
+            if tt[k] >= 3.0 and len(later) and later[0] - k < 60:
+                short += 1      # a scuff (a swing toe touching the floor), not a stance
             if tt[k] < 3.0 or not len(later) or later[0] - k < 100:
                 continue
             e = int(later[0])
@@ -125,13 +132,16 @@ def heel_strikes(feet: dict[str, list[tuple[float, ...]]]) -> dict[str, float]:
             "skid_max": max(skid) if skid else math.nan, "peak_v": mean(peak_v),
             "peak_v_max": max(peak_v) if peak_v else math.nan, "v0": mean(v0),
             "f10": mean(f10), "p1": mean(p1), "p1_at": mean(p1_at), "dip": mean(dip),
-            "dip_at": mean(dip_at)}
+            "dip_at": mean(dip_at), "dip_min": min(dip) if dip else math.nan,
+            "v0_min": min(v0) if v0 else math.nan, "v0_max": max(v0) if v0 else math.nan,
+            "short": float(short)}
 
 
-def slip_trial(args: tuple[float, float, float, str]) -> dict[str, Any]:
-    mu_d, length, delay, side = args
+def slip_trial(args: tuple[float, float, float, str, dict[str, float]]) -> dict[str, Any]:
+    mu_d, length, delay, side, gait = args
     mu_s = {0.05: 0.08, 0.1: 0.55}[mu_d]
     cfg = TrialConfig(duration=8.0, rate=1000.0, noisy=False, reaction_delay=delay,
+                      gait=dict(gait),
                       slip=SlipConfig(side=side, step=3, mu_static=mu_s, mu_dynamic=mu_d,
                                       length=length))
     tr = Trial(cfg)
@@ -165,13 +175,25 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--speeds", default="1.0,1.2,1.5", help="comma-separated [m/s]")
+    ap.add_argument("--gait", action="append", default=[], metavar="NAME=VALUE",
+                    help="GaitParams override (repeatable)")
+    ap.add_argument("--no-slips", action="store_true", help="normal walking only")
     a = ap.parse_args()
-    speeds = [1.0, 1.2, 1.5]
+    gait = {}
+    for item in a.gait:
+        name, _, value = item.partition("=")
+        gait[name.strip()] = float(value)
+    if gait:
+        print("GaitParams overrides:", " ".join(f"{k}={v:g}" for k, v in gait.items()))
+    speeds = [float(x) for x in a.speeds.split(",")]
     jobs = [(0.05, 0.3, 0.2, "left"), (0.05, 0.6, 0.2, "left"), (0.1, 0.3, 0.2, "right"),
             (0.1, 0.4, 0.15, "left"), (0.1, 0.4, 0.3, "left"), (0.05, 0.8, 0.2, "right")]
     with ProcessPoolExecutor(a.workers) as ex:
-        walks = list(ex.map(normal_walk, speeds, [a.duration] * len(speeds)))
-        slips = list(ex.map(slip_trial, jobs))
+        walks = list(ex.map(normal_walk, speeds, [a.duration] * len(speeds),
+                            [gait] * len(speeds)))
+        slips = [] if a.no_slips else list(ex.map(slip_trial,
+                                                  [(*j, gait) for j in jobs]))
     print("normal walking (left leg, steady strides after 3 s):")
     for r in walks:
         print(f"  v_cmd {r['speed']:.1f} m/s: mean speed {r['mean_speed']:.2f} m/s, stride "
@@ -187,7 +209,9 @@ def main() -> None:
               f"{r['peak_v_max']:.2f}), xdot_s at contact {r['v0']:+.2f} m/s; GRF max in "
               f"10 ms {r['f10']:.2f} BW, first peak {r['p1']:.2f} BW at "
               f"{100 * r['p1_at']:.0f} % stance, min 3-30 % {r['dip']:.2f} BW at "
-              f"{100 * r['dip_at']:.0f} %")
+              f"{100 * r['dip_at']:.0f} % (worst touch-down {r['dip_min']:.2f} BW); "
+              f"xdot_s at contact {r['v0_min']:+.2f}..{r['v0_max']:+.2f} m/s; "
+              f"{r['short']:.0f} contacts < 60 ms")
     print("slips (patch under the 3rd heel strike of the side, 1.2 m/s):")
     for s in slips:
         print(f"  mu_d {s['mu']:.2f} patch {s['length']:.1f} m delay {s['delay']:.2f} s "

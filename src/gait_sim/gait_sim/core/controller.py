@@ -166,7 +166,7 @@ class ControllerState:
     ds_force: dict[str, float] = field(default_factory=lambda: {"left": 0.0, "right": 0.0})
     # integral part of the double-stance weight-transfer force [N] (GaitParams.ds_transfer_ki)
     ds_t: float = -1.0                     # time of its last update
-    ds_off: bool = False                   # the lead foot slips: no weight transfer (S4)
+    ds_off: bool = False                   # a slip was perceived: no weight transfer since
 
 
 # thigh, shank length and the toe point (a, b) in the foot frame (the sole's last point) of
@@ -368,9 +368,11 @@ class GaitController:
             st.slip_onset[st.reacting] = -1.0
             st.reacting = ""
         if p.ds_transfer > 0.0:
-            # the law is the double-stance controller of normal gait (S2): once the lead foot
-            # slips (S4, the truth's confirmed slide) the trailing leg gets no transfer target
-            st.ds_off = slipping[st.lead]
+            # the law is the double-stance controller of normal gait (S2): from the first
+            # perceived slip (the truth's confirmed slide, either foot) it is off for good, the
+            # gait after a slip being the reaction's (like the harness, released at the first
+            # slip, it never takes part in a recovery)
+            st.ds_off = st.ds_off or slipping["left"] or slipping["right"]
             # integral part of the weight-transfer law, on the loads the torques will see
             dt = t - st.ds_t if st.ds_t >= 0.0 else 0.0
             st.ds_t = t
