@@ -119,7 +119,13 @@ def main() -> None:
              "damping kicks at their converged step (factor 0.047, sigma1 557 N s/m)",
              running_in_setup(explicit_damping=True)),
             ("running_in_setup(): locally implicit friction kicks at factor 0.19 (session "
-             "5b; cycles within ~4-6 % of the line above)", running_in_setup()),
+             "5b, Newton stop test of session 6; the figures' setting)", running_in_setup()),
+            ("running_in_setup() + step-size controller eta 0.008, step factors 0.095-0.6 "
+             "(session 6 option: figures as the line above, cliff at eta 0.012)",
+             dataclasses.replace(running_in_setup(), adaptive_tolerance=0.008)),
+            ("running_in_setup(mirror=True): the y >= 0 half network (session 6 option: the "
+             "symmetric orbit, cycles +40 % long: NOT the figures)",
+             running_in_setup(mirror=True)),
             ("running_in_setup() kicks at factor 0.4 = the kick's step cap (NOT converged: "
              "cycles 20-30 % small; what the step costs)",
              dataclasses.replace(running_in_setup(), step_factor=0.4))):
@@ -131,9 +137,11 @@ def main() -> None:
         steps = vnet.advance(2.0, sd)
         cpu = time.process_time() - t0
         wall = time.perf_counter() - w0
+        upd = (f", {vnet.newton_updates / vnet.kicks:.2f} Newton updates per kick"
+               if getattr(vnet, "kicks", 0) else "")
         print(f"LuGre fingertip ({vnet.n} beams), {label}: {2.0 / cpu:.2f}x real time "
               f"(CPU {cpu:.2f} s, wall {wall:.2f} s for 2 s), {steps / 2.0:.0f} steps/s, "
-              f"{cpu / steps * 1e6:.1f} us/step (target >= 10x); load average "
+              f"{cpu / steps * 1e6:.2f} us/step{upd} (target >= 10x); load average "
               f"{os.getloadavg()[0]:.1f}")
     if not args.with_old_schemes:
         return

@@ -135,6 +135,12 @@ def checks(setup: FingertipSetup, duration: float) -> None:
              " mm")
     scheme = ("locally implicit friction kicks" if setup.implicit_friction else
               "explicit-damping kicks")
+    if setup.mirror:
+        scheme += ", mirror half network"
+    if setup.adaptive_tolerance is not None:
+        scheme += (f", adaptive steps (eta {setup.adaptive_tolerance:g}, step factors "
+                   f"{setup.adaptive_step_range[0]:g}-{setup.adaptive_step_range[1]:g})")
+
     print(f"  E {setup.youngs_modulus:.3g} Pa, sigma1 {setup.sigma1_total} N s/m, {label}, "
           f"{scheme}, step factor {setup.step_factor}: {duration:g} s in "
           f"{run.cpu_seconds:.1f} s CPU / "
@@ -261,6 +267,13 @@ def main() -> None:
                     default=(0.6, 4e-3, E_SESSION4))
     ap.add_argument("--steps", action="store_true", help="step-factor convergence")
     ap.add_argument("--check", type=float, nargs="+", metavar="L0 DC [E]", default=None)
+    ap.add_argument("--mirror", action="store_true",
+                    help="the y >= 0 half network (lugre_mirror, session 6): the symmetric "
+                         "orbit, NOT the full network's cycles")
+    ap.add_argument("--adaptive-tolerance", type=float, default=None, metavar="ETA",
+                    help="the step-size controller of the implicit kicks (session 6)")
+    ap.add_argument("--adaptive-range", type=float, nargs=2, default=None,
+                    metavar=("LO", "HI"), help="step factors of the controller")
     ap.add_argument("--no-running-in", action="store_true",
                     help="the checks of the profile's network without running-in")
     args = ap.parse_args()
@@ -279,7 +292,11 @@ def main() -> None:
         e = args.check[2] if len(args.check) > 2 else E_SESSION4
         checks(candidate(args.check[0], args.check[1], e, sf, implicit), args.duration)
         return
-    prof = dataclasses.replace(prof, step_factor=sf)
+    prof = dataclasses.replace(prof, step_factor=sf, mirror=args.mirror,
+                               adaptive_tolerance=args.adaptive_tolerance)
+    if args.adaptive_range is not None:
+        prof = dataclasses.replace(prof, adaptive_step_range=(args.adaptive_range[0],
+                                                              args.adaptive_range[1]))
     if args.steps:
         step_convergence(prof, args.duration)
         return

@@ -120,6 +120,11 @@ class FingertipSetup:
     #: integrate the y >= 0 half of the mirror-symmetric patch (``lugre_mirror``, docs
     #: "Session 6"; verlet scheme, drive along x); False: the full network
     mirror: bool = False
+    #: η of the step-size controller of the implicit kicks (``VerletLugreNetwork``
+    #: ``adaptive_tolerance``, docs "Session 6"); None: the fixed step of ``step_factor``
+    adaptive_tolerance: float | None = None
+    #: (lo, hi) step factors of the controller (``VerletLugreNetwork``)
+    adaptive_step_range: tuple[float, float] = (0.095, 0.6)
 
     def grid(self) -> BeamGrid:
         """Beams of the circular patch."""
@@ -179,7 +184,9 @@ class FingertipSetup:
         return (VerletLugreNetwork(net.K, net.p, net.f_z, step_factor=self.step_factor,
                                    sigma1_decay_velocity=self.sigma1_decay_velocity,
                                    running_in=self.running_in,
-                                   implicit_friction=self.implicit_friction), x, y)
+                                   implicit_friction=self.implicit_friction,
+                                   adaptive_tolerance=self.adaptive_tolerance,
+                                   adaptive_step_range=self.adaptive_step_range), x, y)
 
 
 @dataclass

@@ -244,6 +244,16 @@ class MirroredLugreNetwork:
         return self.half.advance(duration, sd, max_steps)
 
     @property
+    def newton_updates(self) -> int:
+        """Newton updates of the half network's implicit kicks."""
+        return self.half.newton_updates
+
+    @property
+    def kicks(self) -> int:
+        """Local implicit kicks of the half network."""
+        return self.half.kicks
+
+    @property
     def time(self) -> float:
         """[s] simulated time."""
         return self.half.time

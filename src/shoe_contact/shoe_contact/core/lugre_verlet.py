@@ -393,7 +393,7 @@ def _advance_kernel_running_in(u: FloatArray, v: FloatArray, z: FloatArray, s: F
 #: the kernel equals the bisection reference to 5e-12 on a 10 ms fast drag at 1e-4, 1e-6 and
 #: 1e-10 alike (2.0, 2.1 and 3.0 updates per kick). Session 5b ran a fixed 3. Passed as
 #: arguments (a global would be frozen into numba's cache).
-LOCAL_NEWTON_TOLERANCE = 1e-4
+LOCAL_NEWTON_TOLERANCE = 1e-3
 LOCAL_NEWTON_MAX_ITERATIONS = 8
 
 
@@ -431,16 +431,19 @@ def _local_kick(bv: FloatArray, z: FloatArray, rho: FloatArray, a_m: float, beta
             wx = bv[0, b] + beta * c * zx
             wy = bv[1, b] + beta * c * zy
             wn = math.sqrt(wx * wx + wy * wy)
-            dphi = a_m - beta * dc * (wx * zx + wy * zy) / max(wn, 1e-300)
-            rn = max(r - (a_m * r - wn) / max(dphi, 0.05 * a_m), 0.0)
+            # Newton step -φ/φ' with φ' = A - β dc (w·z)/|w|, both scaled by |w| (one
+            # division), φ' floored at 0.05 A; |w| = 0: the step to ρ = 0
+            den = max(a_m * wn - beta * dc * (wx * zx + wy * zy), 0.05 * a_m * wn)
+            rn = max(r - (a_m * r - wn) * wn / den, 0.0) if den > 0.0 else 0.0
             rho[b] = rn
-            c_out[b] = abs(rn - r) / (rn + v_floor)  # scratch: the relative update
+            # scratch: > 0 where the update exceeds the tolerance
+            c_out[b] = abs(rn - r) - tol * (rn + v_floor)
         # the stop test in its own loop: a max-reduction inside the Newton loop stopped its
         # vectorisation (measured 3.5x slower per iteration)
         for b in range(n):
             worst = max(worst, c_out[b])
         done += 1
-        if worst <= tol:
+        if worst <= 0.0:
             break
     inv_a = 1.0 / a_m
     for b in range(n):
@@ -488,13 +491,14 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
                              ej: IntArray, ec: FloatArray, es: FloatArray, rd: FloatArray,
                              f_z: FloatArray, params: FloatArray, impulse: FloatArray,
                              dist: FloatArray, run_in: FloatArray, tol: float,
-                             max_iterations: int) -> int:
+                             max_iterations: int, pv: FloatArray) -> int:
     """``steps`` steps of the locally implicit friction kicks, in place; Newton updates.
 
     :class:`VerletLugreNetwork` with ``implicit_friction=True``. u, v, z, impulse (2, N)
     rows, edges as :func:`_spring_force_signed`, ``params`` as :func:`_advance_kernel`,
     ``run_in`` = [μ_S0, μ_C0, 1/d_c] ([μ_S, μ_C, 0]: constant; ``dist`` then only
-    accumulates), ``tol`` / ``max_iterations`` of the Newton loop (:func:`_local_kick`).
+    accumulates), ``tol`` / ``max_iterations`` of the Newton loop (:func:`_local_kick`),
+    ``pv`` (2, N) the v* of the previous step (predictor; updated, carried over calls).
     Returns the total Newton updates of the 2 ``steps`` kicks.
 
     Per step: implicit half kick (spring force and bristle z at the start), drift
@@ -526,7 +530,6 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
     fs = np.empty((2, n))
     bv = np.empty((2, n))
     vn = np.empty((2, n))
-    pv = v.copy()  # v* of the previous step (predictor)
     rho = np.empty(n)
     rp = np.empty(n)  # predictor of the second kick
     cst = np.empty(n)
@@ -544,8 +547,8 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
         for b in range(n):
             bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
             bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
-            px = 2.0 * v[0, b] - pv[0, b]
-            py = 2.0 * v[1, b] - pv[1, b]
+            px = v[0, b] + (v[0, b] - pv[0, b])
+            py = v[1, b] + (v[1, b] - pv[1, b])
             rho[b] = math.sqrt(px * px + py * py)
         updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst, tol,
                                v_floor, max_iterations)
@@ -594,6 +597,145 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
             v[0, b] = vn[0, b]
             v[1, b] = vn[1, b]
     return updates
+
+
+@_njit
+def _advance_kernel_implicit_adaptive(u: FloatArray, v: FloatArray, z: FloatArray,
+                                      s: FloatArray, s_dot: FloatArray, duration: float,
+                                      ctl: FloatArray, pv: FloatArray, ei: IntArray,
+                                      ej: IntArray, ec: FloatArray, es: FloatArray,
+                                      rd: FloatArray, f_z: FloatArray, params: FloatArray,
+                                      impulse: FloatArray, dist: FloatArray,
+                                      run_in: FloatArray, tol: float,
+                                      max_iterations: int, stats: FloatArray) -> int:
+    """:func:`_advance_kernel_implicit` with a step-size controller; returns the step count.
+
+    The same step (kick, drift, kick) at a step h_n chosen per step. ``ctl`` = [h_next,
+    h_prev, h_lo, h_hi, η v_ref] (h_next, h_prev updated in place, carried over calls), ``pv``
+    (2, N) the previous step's v* (the predictor, carried over calls), ``stats`` += [steps,
+    Newton updates, Σ h^2 ... unused 0]. Integrates exactly ``duration`` (the last step is
+    shortened; a remainder below 2 h is split in two equal steps).
+
+    Error indicator (free: it reuses the Newton predictors): the first kick's predictor
+    v + (h_n / h_{n-1}) (v - v*_{n-1}) and the second's 2 v* - v extrapolate the velocity
+    linearly; e_n = max_i max(|v*_i - p1_i|, |v'_i - p2_i|) is the second difference of the
+    velocity over the half kicks, O(h^2 v̈) in smooth motion and large where the velocity
+    turns within a step (the slip avalanche, the stiff relaxation of the creeping tips).
+    Controller (elementary, no rejection; the onset of an avalanche grows over many steps):
+    h_{n+1} = clip(h_n min(1.2, 0.9 sqrt(η v_ref / e_n)), h_lo, h_hi).
+    """
+    m, k_b, s0, s1, s2 = params[0], params[1], params[2], params[3], params[4]
+    mu_s, mu_c, v_s = params[5], params[6], params[7]
+    mu_s0, mu_c0, inv_dc = run_in[0], run_in[1], run_in[2]
+    n = f_z.shape[0]
+    h_next, h_prev, h_lo, h_hi, tol_v = ctl[0], ctl[1], ctl[2], ctl[3], ctl[4]
+    inv_vs2 = 1.0 / (v_s * v_s)
+    v_floor = 1e-3 * v_s
+    s0_fz = np.empty(n)
+    wrun = np.empty(n)
+    for b in range(n):
+        s0_fz[b] = s0 / f_z[b]
+        wrun[b] = math.exp(-dist[b] * inv_dc)
+    fs = np.empty((2, n))
+    bv = np.empty((2, n))
+    vn = np.empty((2, n))
+    pr = np.empty((2, n))  # the predictor of the current kick
+    rho = np.empty(n)
+    cst = np.empty(n)
+    muc = np.empty(n)
+    dmu = np.empty(n)
+    updates = 0
+    steps = 0
+    left = duration
+    _spring_force_signed(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs)
+    while left > 0.0:
+        h = min(h_next, left)
+        if left - h < 1e-9 * h:
+            h = left
+        elif left < 2.0 * h:
+            h = 0.5 * left
+        hh = 0.5 * h
+        a_m = m + hh * (s1 + s2)  # A = m + h/2 (σ1 + σ2)
+        beta = hh * s1  # β = h/2 σ1
+        hdc = h * inv_dc
+        ratio = h / h_prev
+        for b in range(n):
+            w = wrun[b]
+            mc = mu_c - (mu_c - mu_c0) * w
+            muc[b] = mc
+            dmu[b] = (mu_s - (mu_s - mu_s0) * w) - mc
+        for b in range(n):
+            bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
+            bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
+            px = v[0, b] + ratio * (v[0, b] - pv[0, b])
+            py = v[1, b] + ratio * (v[1, b] - pv[1, b])
+            pr[0, b] = px
+            pr[1, b] = py
+            rho[b] = math.sqrt(px * px + py * py)
+        updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst, tol,
+                               v_floor, max_iterations)
+        err = 0.0
+        for b in range(n):
+            err = max(err, abs(vn[0, b] - pr[0, b]) + abs(vn[1, b] - pr[1, b]))
+        for b in range(n):
+            vx = vn[0, b]
+            vy = vn[1, b]
+            impulse[0, b] += hh * fs[0, b] - m * (vx - v[0, b])
+            impulse[1, b] += hh * fs[1, b] - m * (vy - v[1, b])
+            px = 2.0 * vx - v[0, b]
+            py = 2.0 * vy - v[1, b]
+            pr[0, b] = px
+            pr[1, b] = py
+            v[0, b] = vx
+            v[1, b] = vy
+            pv[0, b] = vx
+            pv[1, b] = vy
+        for b in range(n):
+            sp_ = rho[b]
+            dist[b] += h * sp_
+            x = hdc * sp_
+            wrun[b] *= 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0)))
+        for b in range(n):
+            c = cst[b]
+            vx = v[0, b]
+            vy = v[1, b]
+            ch = c * h
+            a = _exp_neg(ch)
+            phi = h * (1.0 - 0.5 * ch + ch * ch * (1.0 / 6.0)) if ch < 1e-3 else (
+                (1.0 - a) / max(c, 1e-300))
+            u[0, b] += h * vx
+            u[1, b] += h * vy
+            z[0, b] = a * z[0, b] + phi * vx
+            z[1, b] = a * z[1, b] + phi * vy
+        s[0] += h * s_dot[0]
+        s[1] += h * s_dot[1]
+        _spring_force_signed(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs)
+        for b in range(n):
+            bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
+            bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
+            px = pr[0, b]
+            py = pr[1, b]
+            rho[b] = math.sqrt(px * px + py * py)
+        updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst, tol,
+                               v_floor, max_iterations)
+        for b in range(n):
+            err = max(err, abs(vn[0, b] - pr[0, b]) + abs(vn[1, b] - pr[1, b]))
+        for b in range(n):
+            impulse[0, b] += hh * fs[0, b] - m * (vn[0, b] - v[0, b])
+            impulse[1, b] += hh * fs[1, b] - m * (vn[1, b] - v[1, b])
+            v[0, b] = vn[0, b]
+            v[1, b] = vn[1, b]
+        left -= h
+        steps += 1
+        if h >= 0.5 * h_next:  # a shortened last step does not steer the controller
+            grow = min(1.2, 0.9 * math.sqrt(tol_v / max(err, 1e-300)))
+            h_next = min(max(h * grow, h_lo), h_hi)
+        h_prev = h
+    ctl[0] = h_next
+    ctl[1] = h_prev
+    stats[0] += steps
+    stats[1] += updates
+    return steps
 
 
 @dataclass(frozen=True)
@@ -847,6 +989,8 @@ class VerletLugreNetwork:
         running_in: RunningIn | None = None,
         implicit_friction: bool = False,
         edges: tuple[IntArray, IntArray, FloatArray, FloatArray, FloatArray] | None = None,
+        adaptive_tolerance: float | None = None,
+        adaptive_step_range: tuple[float, float] = (0.095, 0.6),
     ) -> None:
         """Create the network at rest.
 
@@ -868,6 +1012,13 @@ class VerletLugreNetwork:
                 half of :mod:`shoe_contact.core.lugre_mirror` (sign -1: the edge couples
                 beam i to the mirror image of beam j). ``implicit_friction`` only; the
                 numpy reference applies ``stiffness`` itself.
+            adaptive_tolerance: η of the step-size controller of the implicit kicks
+                (:func:`_advance_kernel_implicit_adaptive`: the step is chosen so that the
+                second difference of the tip velocities stays near η v_s); None (default):
+                the fixed step h_max. ``implicit_friction`` and ``compiled`` only.
+            adaptive_step_range: (lo, hi) step factors of the controller's steps,
+                h = factor * 2 / ω_max; hi at most 0.9 of the kick's single-root bound
+                (2 :func:`implicit_step_cap`).
 
         Raises:
             ModelParameterError: invalid parameters, step factor or v_d.
@@ -936,6 +1087,29 @@ class VerletLugreNetwork:
                              p.mass / (p.sigma1 + p.sigma2))
         self._params = np.array([p.mass, p.k_b, p.sigma0, p.sigma1, p.sigma2, p.mu_s, p.mu_c,
                                  p.v_s, p.alpha, v_d])
+        self.adaptive_tolerance = adaptive_tolerance
+        if adaptive_tolerance is not None:
+            if not (self.implicit_friction and self.compiled):
+                raise ModelParameterError("adaptive_tolerance needs implicit_friction and the "
+                                          "compiled kernel")
+            if not (np.isfinite(adaptive_tolerance) and adaptive_tolerance > 0.0):
+                raise ModelParameterError(
+                    f"adaptive_tolerance must be > 0, got {adaptive_tolerance}")
+            lo, hi = (float(f) for f in adaptive_step_range)
+            h_lo, h_hi = 2.0 * lo / self.omega_max, 2.0 * hi / self.omega_max
+            cap = implicit_step_cap(p, running_in)
+            if not (0.0 < lo < hi <= 0.95 and h_hi <= 1.8 * cap):
+                raise ModelParameterError(
+                    f"adaptive_step_range must be 0 < lo < hi <= 0.95 with hi below 0.9 of "
+                    f"the kick's single-root bound ({0.9 * cap * self.omega_max:.3f}), got "
+                    f"{adaptive_step_range}")
+            #: controller state [h_next, h_prev, h_lo, h_hi, η v_s] and the predictor v*
+            h0 = min(max(self.h_max, h_lo), h_hi)
+            self._ctl = np.array([h0, h0, h_lo, h_hi, adaptive_tolerance * p.v_s])
+        #: v* of the last step of the implicit kernels (their Newton predictor), (2, N)
+        self._pv = np.zeros((2, self.n))
+        #: [steps, Newton updates] of the adaptive kernel since construction
+        self.adaptive_stats = np.zeros(2)
 
     def set_normal_load(self, f_z: FloatArray) -> None:
         """Update the per-beam normal load (floored at a tiny positive value).
@@ -968,7 +1142,19 @@ class VerletLugreNetwork:
             steps = min(steps, max(1, int(max_steps)))
         h = duration / steps
         sd = np.asarray(s_dot, dtype=float).reshape(2)
-        if self.implicit_friction:
+        if self.adaptive_tolerance is not None:
+            run_in = self._run_in if self.running_in is not None else np.array(
+                [self.p.mu_s, self.p.mu_c, 0.0])
+            dist = self.distance if self.running_in is not None else np.zeros(self.n)
+            before = float(self.adaptive_stats[1])
+            steps = _advance_kernel_implicit_adaptive(
+                self._u, self._v, self._z, self.s, sd, duration, self._ctl, self._pv,
+                self._ei, self._ej, self._ec, self._es, self._rd, self.f_z, self._params,
+                self._impulse, dist, run_in, LOCAL_NEWTON_TOLERANCE,
+                LOCAL_NEWTON_MAX_ITERATIONS, self.adaptive_stats)
+            self.newton_updates += int(self.adaptive_stats[1] - before)
+            self.kicks += 2 * steps
+        elif self.implicit_friction:
             run_in = self._run_in if self.running_in is not None else np.array(
                 [self.p.mu_s, self.p.mu_c, 0.0])
             dist = self.distance if self.running_in is not None else np.zeros(self.n)
@@ -976,7 +1162,7 @@ class VerletLugreNetwork:
                 self.newton_updates += _advance_kernel_implicit(
                     self._u, self._v, self._z, self.s, sd, h, steps, self._ei, self._ej,
                     self._ec, self._es, self._rd, self.f_z, self._params, self._impulse, dist,
-                    run_in, LOCAL_NEWTON_TOLERANCE, LOCAL_NEWTON_MAX_ITERATIONS)
+                    run_in, LOCAL_NEWTON_TOLERANCE, LOCAL_NEWTON_MAX_ITERATIONS, self._pv)
                 self.kicks += 2 * steps
             else:
                 advance_reference_implicit(self.u, self.v, self.z, self.s, sd, h, steps,
