@@ -122,3 +122,11 @@ def test_node_processes_freeze_their_startup_heap_out_of_the_gc():
     assert frozen >= 50000 and before >= 50000
     assert after < 1000  # only what was made after the freeze is scanned
     assert collected >= 2  # the cycle made after the freeze was found and freed
+
+
+def test_the_gc_freeze_can_be_turned_off_for_measurements(monkeypatch):
+    import gc
+    monkeypatch.setenv(realtime.GC_FREEZE_ENV, "0")
+    before = gc.get_freeze_count()
+    assert realtime.freeze_startup_heap() == 0
+    assert gc.get_freeze_count() == before

@@ -38,6 +38,8 @@ from pathlib import Path
 PRIORITY_ENV = "SLIPGUARD_RT_PRIORITY"
 #: the interpreter's switch interval [s] in the node process (sys.setswitchinterval)
 SWITCH_INTERVAL_ENV = "SLIPGUARD_SWITCH_INTERVAL"
+#: "0" turns the start-up heap freeze off (freeze_startup_heap)
+GC_FREEZE_ENV = "SLIPGUARD_GC_FREEZE"
 #: switch interval of a real-time process [s]: the default 5 ms is a whole LegImu budget
 RT_SWITCH_INTERVAL_S = 1e-3
 MAX_PRIORITY = 99
@@ -138,8 +140,11 @@ def freeze_startup_heap() -> int:
     Called right before a process spins, after its nodes exist. What the start-up built
     stays alive for the whole run anyway, so scanning it is pure cost: a full pass over it
     stops the process for 50-110 ms (module docstring). Returns the number of objects
-    frozen. Idempotent: a second call freezes what was made in between.
+    frozen (0 when :data:`GC_FREEZE_ENV` is ``0``: for A/B measurements). Idempotent: a
+    second call freezes what was made in between.
     """
+    if os.environ.get(GC_FREEZE_ENV, "1") == "0":
+        return 0
     gc.collect()
     gc.freeze()
     return gc.get_freeze_count()
