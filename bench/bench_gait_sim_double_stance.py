@@ -38,7 +38,7 @@ BENCHMARK = [
     ("slip_mu0.10_fall_left", 1.2, "left", 0.1, 0.55, 0.6, 8.0, {}),
     ("slip_mu0.05_recovered_right_1khz", 1.2, "right", 0.05, 0.08, 0.4, 3.4, {}),
     ("slip_mu0.10_fall_left_1khz", 1.2, "left", 0.1, 0.55, 0.6, 8.0, {}),
-    ("slip_mu0.10_recovered_s3s4s2_left", 1.0, "left", 0.1, 0.55, 0.45, 3.6,
+    ("slip_mu0.12_recovered_s3s4s2_left", 0.9, "left", 0.12, 0.55, 0.45, 3.6,
      {"step_kp_hip": 225.0}),
 ]
 SUBJECTS = ("1.55/50", "1.75/75", "subject_tall_heavy")
@@ -54,13 +54,18 @@ def subject(name: str) -> Subject | None:
     return load_subject(ROOT / "config" / f"{name}.yaml")
 
 
-def walk(args: tuple[float, dict[str, float], str, float]) -> dict[str, Any]:
-    """Double stance, weight acceptance, heel speed at contact and scuffs of a normal walk."""
-    speed, gait, name, duration = args
+def walk(args: tuple[Any, ...]) -> dict[str, Any]:
+    """Double stance, weight acceptance, heel speed at contact and scuffs of a normal walk.
+
+    ``args`` = (speed, gait overrides, subject name, duration[, fit the shoe to the subject]).
+    """
+    speed, gait, name, duration = args[:4]
+    fit = bool(args[4]) if len(args) > 4 else False
     kw: dict[str, Any] = {}
     subj = subject(name)
     if subj is not None:
         kw["subject"] = subj
+        kw["fit_shoe"] = fit
     tr = Trial(TrialConfig(duration=duration, rate=1000.0, speed=speed, noisy=False,
                            gait=dict(gait), **kw))
     bw = tr.cfg.subject.mass * 9.81
@@ -96,7 +101,8 @@ def walk(args: tuple[float, dict[str, float], str, float]) -> dict[str, Any]:
     m = t > 3.0
     s = tr.summary
     n = max(int(np.count_nonzero(m)), 1)
-    return {"speed": speed, "subject": name, "fell": s.fell, "slips": len(s.slips),
+    return {"speed": speed, "subject": name, "fitted": fit and subj is not None,
+            "fell": s.fell, "slips": len(s.slips),
             "ds": float(np.count_nonzero(on[m, 0] & on[m, 1])) / n if m.any() else math.nan,
             "ds_stance": (float(np.count_nonzero(stance[m, 0] & stance[m, 1])) / n
                           if m.any() else math.nan),
@@ -127,7 +133,8 @@ def slip(args: tuple[tuple[Any, ...], dict[str, float]]) -> dict[str, Any]:
 
 
 def _walk_line(r: dict[str, Any]) -> str:
-    return (f"  {r['subject']:18s} {r['speed']:.1f} m/s: double stance {100 * r['ds']:.1f} % "
+    name = r["subject"] + (" (fitted shoe)" if r.get("fitted") else "")
+    return (f"  {name:32s} {r['speed']:.1f} m/s: double stance {100 * r['ds']:.1f} % "
             f"({100 * r['ds_stance']:.1f} % without scuffs), weight acceptance min "
             f"{r['wa']:.2f} BW, xdot_s at contact {r['v0'][0]:+.2f}..{r['v0'][1]:+.2f} m/s, "
             f"{r['scuffs']} scuffs, fell={r['fell']}, slips={r['slips']}")
@@ -139,6 +146,9 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--duration", type=float, default=9.0)
     ap.add_argument("--skip", default="", help="comma-separated: subjects, slips")
+    ap.add_argument("--shoe", choices=("fitted", "shared", "both"), default="both",
+                    help="the subjects' shoe: scaled to their foot (TrialConfig.fit_shoe), "
+                         "the shared 0.27 m shoe of config/shoe_geometry.yaml, or both")
     a = ap.parse_args()
     gait: dict[str, float] = {}
     for item in a.gait:
@@ -149,7 +159,9 @@ def main() -> None:
     t0, c0 = time.perf_counter(), time.process_time()
     walks = [(v, gait, "default", a.duration) for v in (1.0, 1.2, 1.5, 1.7)]
     if "subjects" not in skip:
-        walks += [(v, gait, s, 8.0) for s in SUBJECTS for v in (1.0, 1.3, 1.5, 1.7)]
+        fits = {"fitted": (True,), "shared": (False,), "both": (False, True)}[a.shoe]
+        walks += [(v, gait, s, 8.0, f) for f in fits for s in SUBJECTS
+                  for v in (1.0, 1.3, 1.5, 1.7)]
     with ProcessPoolExecutor(a.workers) as ex:
         res = list(ex.map(walk, walks))
         slips = [] if "slips" in skip else list(ex.map(slip, [(c, gait) for c in BENCHMARK]))

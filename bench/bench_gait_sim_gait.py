@@ -31,6 +31,8 @@ def normal_walk(speed: float, duration: float,
     feet: dict[str, list[tuple[float, ...]]] = {"left": [], "right": []}
     hs: list[float] = []
     to: list[float] = []
+    hs_r: list[float] = []
+    to_r: list[float] = []
     for fr in tr.run():
         t.append(fr.t)
         ja.append(fr.joint_angles[:3])
@@ -46,6 +48,10 @@ def normal_walk(speed: float, duration: float,
                 hs.append(e.t)
             if e.side == "left" and e.kind == TOE_OFF:
                 to.append(e.t)
+            if e.side == "right" and e.kind == HEEL_STRIKE:
+                hs_r.append(e.t)
+            if e.side == "right" and e.kind == TOE_OFF:
+                to_r.append(e.t)
     ta = np.array(t)
     ja_a = np.degrees(np.array(ja))
     fz_a, fx_a = np.array(fz), np.array(fx)
@@ -68,6 +74,10 @@ def normal_walk(speed: float, duration: float,
     ds = float(np.mean(inc_a[m, 0] & inc_a[m, 1]))
     stance = []
     peaks1, peaks2, valley, rcof = [], [], [], []
+    # RCOF by gait phase (Perry & Burnfield 2010): single support = opposite toe-off to
+    # opposite heel strike; mid-stance = opposite toe-off to 30 % of the cycle (the COM over
+    # the forefoot), terminal stance = 30 % of the cycle to the opposite heel strike
+    rcof_ss, rcof_ms, rcof_ts = [], [], []
     for a, b in strides:
         off = [x for x in to if a < x < b]
         if not off:
@@ -81,12 +91,24 @@ def normal_walk(speed: float, duration: float,
         peaks2.append(float(load[(rel > 0.6) & (rel < 0.95)].max()))
         valley.append(float(load[(rel > 0.35) & (rel < 0.65)].min()))
         mid = (rel > 0.2) & (rel < 0.8)
-        rcof.append(float(np.max(np.abs(fx_a[sm][mid]) / np.maximum(fz_a[sm][mid], 1.0))))
+        ratio = np.abs(fx_a[sm]) / np.maximum(fz_a[sm], 1.0)
+        rcof.append(float(np.max(ratio[mid])))
+        o_to = [x for x in to_r if a < x < off[0]]
+        o_hs = [x for x in hs_r if o_to and o_to[0] < x < off[0]]
+        if o_to and o_hs:
+            t30 = a + 0.3 * (b - a)
+            for out, lo, hi in ((rcof_ss, o_to[0], o_hs[0]), (rcof_ms, o_to[0], t30),
+                                (rcof_ts, t30, o_hs[0])):
+                w = (st >= lo) & (st <= hi)
+                if w.any():
+                    out.append(float(np.max(ratio[w])))
     hs_stats = heel_strikes(feet)
     return {"speed": speed, "mean_speed": tr.summary.mean_speed, "ds": ds, **hs_stats,
             "stance": float(np.mean(stance)), "rms": rms, "range": (mean.min(1), mean.max(1)),
             "peak1": float(np.mean(peaks1)), "peak2": float(np.mean(peaks2)),
             "valley": float(np.mean(valley)), "rcof_mid": float(np.max(rcof)),
+            "rcof_ss": max(rcof_ss, default=math.nan), "rcof_ms": max(rcof_ms, default=math.nan),
+            "rcof_ts": max(rcof_ts, default=math.nan),
             "stride": float(np.mean([b - a for a, b in strides])), "fell": tr.summary.fell,
             "slips": len(tr.summary.slips)}
 
@@ -203,7 +225,9 @@ def main() -> None:
               f"{r['rms'][0]:.1f}, {r['rms'][1]:.1f}, {r['rms'][2]:.1f} deg; ranges "
               + ", ".join(f"{lo:.0f}..{hi:.0f}" for lo, hi in zip(*r["range"], strict=True)))
         print(f"    vertical GRF peaks {r['peak1']:.2f} / {r['peak2']:.2f} BW, valley "
-              f"{r['valley']:.2f} BW; max RCOF 20-80 % stance {r['rcof_mid']:.3f}")
+              f"{r['valley']:.2f} BW; max RCOF 20-80 % stance {r['rcof_mid']:.3f}, single "
+              f"support {r['rcof_ss']:.3f} (mid-stance {r['rcof_ms']:.3f}, terminal stance "
+              f"{r['rcof_ts']:.3f})")
         print(f"    heel strikes (n={r['n_hs']:.0f}, both feet): skid {1000 * r['skid']:.1f} mm "
               f"(max {1000 * r['skid_max']:.1f}), peak |xdot_s| {r['peak_v']:.2f} m/s (max "
               f"{r['peak_v_max']:.2f}), xdot_s at contact {r['v0']:+.2f} m/s; GRF max in "

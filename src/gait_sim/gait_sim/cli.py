@@ -67,6 +67,9 @@ def add_trial_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--subject", default=None, help="subject params file (config/subject.yaml)")
     p.add_argument("--shoe", default=None, help="shoe geometry (config/shoe_geometry.yaml)")
+    p.add_argument("--fit-shoe", action="store_true",
+                   help="scale the shoe to the subject's foot (foot_length / 0.266 m; the "
+                        "pressure cells and F/T sensors move with it)")
     p.add_argument("--config", default=None, help="gait_sim params file (config/gait_sim.yaml)")
     p.add_argument("--dt", type=float, default=None,
                    help="physics step [s] (default 0.001; 0.002 is ~2x faster, rate <= 500)")
@@ -111,6 +114,8 @@ def config_from_args(a: argparse.Namespace) -> TrialConfig:
         cfg.noisy = False
     if a.no_harness:
         cfg.harness_max_force = 0.0
+    if getattr(a, "fit_shoe", False):
+        cfg.fit_shoe = True
     gait_items = getattr(a, "gait", None)   # absent in namespaces built without the parser
     if gait_items:
         cfg.gait = {**cfg.gait, **gait_overrides(gait_items)}

@@ -53,6 +53,7 @@ def test_cli_arguments_override_files():
     assert (cfg.speed, cfg.rate, cfg.seed) == (1.4, 200.0, 9)
     with pytest.raises(GaitSimError):
         config_from_args(_args(speed=3.0))
+    assert not cfg.fit_shoe and config_from_args(_args(fit_shoe=True)).fit_shoe
 
 
 def test_cli_reports_errors_with_exit_code(capsys):

@@ -152,3 +152,47 @@ def test_tall_subject_walks_without_dry_floor_slips(speed):
         pass
     assert tr.summary.outcome == "normal"
     assert tr.summary.slips == []
+
+
+def test_fitted_shoe_scales_every_shoe_length():
+    """fitted_shoe: identity for the config/subject.yaml foot, lengths x k and the cell area
+    x k² for another foot (k = foot length / 0.266 m), out-of-range feet refused."""
+    from dataclasses import replace
+
+    from gait_sim.core.anthropometrics import Subject, subject_from_height_mass
+    from gait_sim.core.errors import ConfigError
+    from gait_sim.core.trial import DEFAULT_SHOE, fitted_shoe
+
+    assert fitted_shoe(DEFAULT_SHOE, Subject()) == DEFAULT_SHOE
+    small = subject_from_height_mass(1.55, 50.0)
+    k = small.foot_length / Subject().foot_length
+    shoe = fitted_shoe(DEFAULT_SHOE, small)
+    assert shoe["length"] == pytest.approx(0.27 * k)
+    assert shoe["pressure_rows_x"][-1] == pytest.approx(0.24 * k)
+    assert shoe["heel_sensor_position"][0] == pytest.approx(0.045 * k)
+    assert shoe["pressure_cell_area"] == pytest.approx(2e-4 * k * k)
+    assert DEFAULT_SHOE["length"] == 0.27            # the shared geometry is not touched
+    with pytest.raises(ConfigError, match="shoe scale"):
+        fitted_shoe(DEFAULT_SHOE, replace(small, foot_length=0.1))
+
+
+def test_small_subject_walks_in_a_fitted_shoe():
+    """1.55 m / 50 kg at 1.3 m/s: in the shared 0.27 m shoe (a 0.266 m foot's) the swing toe
+    scuffs the floor every stride and the walker falls; in a shoe fitted to its 0.236 m foot
+    it walks without a slip or a scuff (docs/gait_sim.md, session 6b)."""
+    from gait_sim.core.anthropometrics import subject_from_height_mass
+
+    def walk(fit: bool) -> Trial:
+        tr = Trial(TrialConfig(duration=6.0, rate=100.0, speed=1.3, noisy=False,
+                               subject=subject_from_height_mass(1.55, 50.0), fit_shoe=fit))
+        for _ in tr.blocks():
+            pass
+        return tr
+
+    shared, fitted = walk(False), walk(True)
+    assert shared.summary.fell
+    assert fitted.summary.outcome == "normal" and fitted.summary.slips == []
+    assert fitted.sole.length == pytest.approx(0.27 * 0.2356 / 0.266)
+    md = TrialConfig(fit_shoe=True, subject=subject_from_height_mass(1.55, 50.0)).metadata()
+    assert md["fit_shoe"] == "True" and float(md["shoe.length"]) == fitted.sole.length
+    assert "fit_shoe" not in TrialConfig().metadata()

@@ -107,10 +107,11 @@ class GaitParams:
     swing_lead: float = 0.05           # [-] swing targets run this much phase ahead (lag)
     clearance_knee: float = 0.15       # [rad] extra swing knee flexion at mid-swing
     clearance_width: float = 0.35      # [-] phase span of the clearance bump from 0.6
-    retraction: float = 0.12           # [rad] extra swing-thigh retraction over late swing at
-    retraction_slope: float = 0.3      # 1.2 m/s, plus this [rad s/m] per m/s faster (less
+    retraction: float = 0.16           # [rad] extra swing-thigh retraction over late swing at
+    retraction_slope: float = 0.5      # 1.2 m/s, plus this [rad s/m] per m/s faster (less
     retraction_min: float = 0.1        # when slower, down to retraction_min [rad])
-    retraction_start: float = 0.85     # [-] swing phase where the retraction ramp (0.1 long) starts
+    retraction_start: float = 0.835    # [-] swing phase where the retraction ramp (0.1 long) starts
+    # (session 6b defaults, with the weight-transfer law below; before: 0.12, 0.3, 0.85)
     clearance_ankle: float = 0.1       # [rad] minimum swing ankle dorsiflexion after toe-off
     kp_knee_preswing: float = 100.0    # trailing stance knee after the other heel strike (0: off)
     kd_knee_preswing: float = 10.0
@@ -120,17 +121,18 @@ class GaitParams:
     preswing_phase_rate: float = 1.0   # [-] rate at which the trailing stance leg's knee/ankle
     # reference runs through pre-swing (phase > 0.5): < 1 delays the toe-off posture (1: the
     # reference's timing, the default)
-    ds_transfer: float = 0.0           # [-] phase span over which the trailing leg hands its
+    ds_transfer: float = 0.17          # [-] phase span over which the trailing leg hands its
     # share of the body weight to the leading leg after the other heel strike (double-stance
     # weight-transfer law, in the spirit of the seed's double-stance controller (4.3)-(4.4));
-    # 0: off (the default; the trailing foot rolls off when it reaches its toe-off posture)
+    # 0: off (the trailing foot rolls off when it reaches its toe-off posture; the default
+    # before session 6b)
     ds_transfer_gain: float = 1.0      # [N/N] virtual floor force per N of trailing-load error
     ds_transfer_shape: float = 1.0     # [-] trailing share of the load (1 - s)^shape, s: 0 -> 1
-    ds_transfer_plateau: float = 1.0   # [-] ... capped at this share: min(plateau, (1 - s)^shape)
-    ds_transfer_bw: float = 0.0        # [-] load the share applies to: (1 - w) x the total
+    ds_transfer_plateau: float = 0.55  # [-] ... capped at this share: min(plateau, (1 - s)^shape)
+    ds_transfer_bw: float = 1.0        # [-] load the share applies to: (1 - w) x the total
     # vertical floor load + w x body weight (0: the total; 1: body weight)
-    ds_transfer_ki: float = 0.0        # [1/s] integral gain on the trailing-load error
-    ds_transfer_knee: float = 1.0      # [-] x the knee part of J_pᵀ f (0: the ankle alone pushes)
+    ds_transfer_ki: float = 300.0      # [1/s] integral gain on the trailing-load error
+    ds_transfer_knee: float = 0.0      # [-] x the knee part of J_pᵀ f (0: the ankle alone pushes)
 
     scale_with_speed: bool = True      # scale the thigh excursion with sqrt(v / v_ref)
     dynamic_similarity: bool = True    # scale stride time and excursion with the leg length

@@ -73,6 +73,40 @@ class SensorNoise:
     pressure: float = 300.0          # [Pa]
 
 
+# foot length of config/subject.yaml (1.75 m, Winter 0.152 H), the foot the 0.27 m shoe of
+# config/shoe_geometry.yaml fits
+REFERENCE_FOOT_LENGTH = 0.266
+_SHOE_LENGTHS = ("length", "contour_x", "contour_y", "pressure_rows_x", "pressure_cols_y",
+                 "heel_sensor_position", "forefoot_sensor_position")
+
+
+def fitted_shoe(shoe: dict[str, Any], subject: Subject,
+                reference_foot_length: float = REFERENCE_FOOT_LENGTH) -> dict[str, Any]:
+    """The shoe geometry scaled to the subject's foot (a shoe that fits, issue 3 session 6b).
+
+    Every length of the shoe (outline, pressure rows/columns, sensor positions) is scaled by
+    ``k = subject.foot_length / reference_foot_length``, the cell area by k². The shared shoe
+    of config/shoe_geometry.yaml is a 0.27 m shoe for the 1.75 m subject; worn by 1.55 m /
+    50 kg (foot 0.236 m) its toe reaches 16 % further past the ankle per leg length and the
+    swing foot scuffs the floor every stride at 1.3-1.5 m/s (docs/gait_sim.md). k = 1 for
+    config/subject.yaml: the benchmark trials are unchanged.
+    """
+    k = float(subject.foot_length) / reference_foot_length
+    if not 0.6 <= k <= 1.5:
+        raise ConfigError(f"foot length {subject.foot_length} m gives a shoe scale {k:.2f} "
+                          "outside 0.6..1.5 of the reference shoe")
+    out = dict(shoe)
+    for key in _SHOE_LENGTHS:
+        if key not in out:
+            continue
+        v = out[key]
+        out[key] = (float(v) * k if isinstance(v, (int, float))
+                    else [float(x) * k for x in v])
+    if "pressure_cell_area" in out:
+        out["pressure_cell_area"] = float(out["pressure_cell_area"]) * k * k
+    return out
+
+
 # GaitParams fields a TrialConfig sets itself (not overridable through TrialConfig.gait)
 _GAIT_FROM_TRIAL = ("speed", "reaction_delay", "reaction_gain", "harness_max_force")
 
@@ -130,6 +164,9 @@ class TrialConfig:
     gait: dict[str, float] = field(default_factory=dict)  # GaitParams overrides (controller
     # gains / timing, e.g. preswing_phase_rate); empty: the defaults (and no metadata keys)
     shoe: dict[str, Any] = field(default_factory=lambda: dict(DEFAULT_SHOE))
+    fit_shoe: bool = False            # scale ``shoe`` to the subject's foot (fitted_shoe); the
+    # pressure cells and F/T sensors then sit at scaled shoe-frame positions, so a consumer
+    # needs a matching shoe file. Recorded in the metadata only when True
     axes: dict[str, dict[str, tuple[str, str, str]]] = field(
         default_factory=lambda: {s: dict(a) for s, a in DEFAULT_AXES.items()})
     misalignment_rpy: dict[str, Array] | None = None
@@ -175,6 +212,11 @@ class TrialConfig:
                 out["slip"] = "none"
             elif k in ("shoe", "axes", "misalignment_rpy"):
                 continue
+            elif k == "fit_shoe":
+                if v:
+                    out["fit_shoe"] = "True"
+                    out["shoe.length"] = repr(float(fitted_shoe(self.shoe,
+                                                                self.subject)["length"]))
             elif k == "gait":
                 # only overrides are recorded (the default trial's metadata is unchanged)
                 for kk, vv in sorted(v.items()):
@@ -242,7 +284,7 @@ class Trial:
         self.cfg = cfg
         self.rng = np.random.default_rng(cfg.seed)
         subj = cfg.subject
-        shoe = cfg.shoe
+        shoe = fitted_shoe(cfg.shoe, subj) if cfg.fit_shoe else cfg.shoe
         self.sole = make_sole(subj, float(shoe["length"]), list(shoe["pressure_rows_x"]))
         self.floor = Floor(cfg.floor_mu_static, cfg.floor_mu_dynamic, [])
         gait = GaitParams(speed=cfg.speed, reaction_delay=cfg.reaction_delay,
@@ -663,5 +705,5 @@ class OutputBlock:
                 segment_angles={name: float(q[k]) for name, k in names})
 
 
-__all__ = ["JOINT_NAMES", "Frame", "OutputBlock", "SampleBlock", "SlipConfig", "Trial",
-           "TrialConfig", "TrialSummary"]
+__all__ = ["JOINT_NAMES", "REFERENCE_FOOT_LENGTH", "Frame", "OutputBlock", "SampleBlock",
+           "SlipConfig", "Trial", "TrialConfig", "TrialSummary", "fitted_shoe"]
