@@ -118,17 +118,19 @@ def main() -> None:
             ("running_in_setup(explicit_damping=True): the session-5 profile, explicit-"
              "damping kicks at their converged step (factor 0.047, sigma1 557 N s/m)",
              running_in_setup(explicit_damping=True)),
-            ("running_in_setup(): locally implicit friction kicks at factor 0.19 (session "
-             "5b, Newton stop test of session 6; the figures' setting)", running_in_setup()),
-            ("running_in_setup() + step-size controller eta 0.008, step factors 0.095-0.6 "
-             "(session 6 option: figures as the line above, cliff at eta 0.012)",
-             dataclasses.replace(running_in_setup(), adaptive_tolerance=0.008)),
+            ("running_in_setup(): linearly implicit friction kicks (one Newton update each) "
+             "at factor 0.19, the figures' setting (session 6)", running_in_setup()),
+            ("running_in_setup(linear_kicks=False): the kicks iterated to the Newton stop "
+             "test (session 5b scheme, session-6 kernel)", running_in_setup(linear_kicks=False)),
+            ("running_in_setup(linear_kicks=False) + step-size controller eta 0.008, step "
+             "factors 0.095-0.6 (session 6 option; cliff at eta 0.012)",
+             dataclasses.replace(running_in_setup(linear_kicks=False), adaptive_tolerance=0.008)),
             ("running_in_setup(mirror=True): the y >= 0 half network (session 6 option: the "
              "symmetric orbit, cycles +40 % long: NOT the figures)",
              running_in_setup(mirror=True)),
-            ("running_in_setup() kicks at factor 0.4 = the kick's step cap (NOT converged: "
-             "cycles 20-30 % small; what the step costs)",
-             dataclasses.replace(running_in_setup(), step_factor=0.4))):
+            ("running_in_setup(linear_kicks=False) at factor 0.4 = the kick's step cap (NOT "
+             "converged: cycles 20-30 % small; what the step costs)",
+             dataclasses.replace(running_in_setup(linear_kicks=False), step_factor=0.4))):
         vnet, _, _ = setup.build_network()
         sd = np.array([setup.sliding_velocity, 0.0])
         vnet.advance(1.0, sd)

@@ -135,6 +135,8 @@ def checks(setup: FingertipSetup, duration: float) -> None:
              " mm")
     scheme = ("locally implicit friction kicks" if setup.implicit_friction else
               "explicit-damping kicks")
+    if setup.kick_updates is not None:
+        scheme += f", at most {setup.kick_updates} Newton update(s) per kick"
     if setup.mirror:
         scheme += ", mirror half network"
     if setup.adaptive_tolerance is not None:
@@ -242,8 +244,12 @@ def identify(duration: float, step_factor: float, fit_e: bool, maxfev: int,
 
 def step_convergence(setup: FingertipSetup, duration: float) -> None:
     """The profile's two windows at several step factors (of its scheme)."""
-    factors = ((0.4, 0.28, 0.19, 0.094, 0.047) if setup.implicit_friction else
-               (0.19, 0.094, 0.047, 0.0235))
+    if setup.kick_updates == 1:  # the linearly implicit kicks: steps up to half the cap
+        factors: tuple[float, ...] = (0.19, 0.15, 0.094, 0.047)
+    elif setup.implicit_friction:
+        factors = (0.4, 0.28, 0.19, 0.094, 0.047)
+    else:
+        factors = (0.19, 0.094, 0.047, 0.0235)
     for sf in factors:
         s = dataclasses.replace(setup, step_factor=sf)
         run, tr, ss = evaluate(s, duration)
@@ -274,6 +280,8 @@ def main() -> None:
                     help="the step-size controller of the implicit kicks (session 6)")
     ap.add_argument("--adaptive-range", type=float, nargs=2, default=None,
                     metavar=("LO", "HI"), help="step factors of the controller")
+    ap.add_argument("--kick-updates", type=int, default=None,
+                    help="Newton updates per implicit kick at most (1: linearly implicit)")
     ap.add_argument("--no-running-in", action="store_true",
                     help="the checks of the profile's network without running-in")
     args = ap.parse_args()
@@ -294,6 +302,8 @@ def main() -> None:
         return
     prof = dataclasses.replace(prof, step_factor=sf, mirror=args.mirror,
                                adaptive_tolerance=args.adaptive_tolerance)
+    if args.kick_updates is not None:
+        prof = dataclasses.replace(prof, kick_updates=args.kick_updates)
     if args.adaptive_range is not None:
         prof = dataclasses.replace(prof, adaptive_step_range=(args.adaptive_range[0],
                                                               args.adaptive_range[1]))

@@ -113,8 +113,12 @@ def test_converged_against_the_explicit_small_step() -> None:
     # at 0.75 (the cap: 0.4) the slip avalanches are not resolved and the cycle is >15 % small
     ref = run_fingertip(running_in_setup(explicit_damping=True), 3.0, sample=0.01,
                         profile_every=1.0)
-    new = run_fingertip(running_in_setup(), 3.0, sample=0.01, profile_every=1.0)
-    coarse = run_fingertip(dataclasses.replace(running_in_setup(), step_factor=0.75), 3.0,
+    # (the iterated kicks; the profile's linearly implicit kicks are checked against these in
+    # test_contact_adaptive_steps.py)
+    new = run_fingertip(running_in_setup(linear_kicks=False), 3.0, sample=0.01,
+                        profile_every=1.0)
+    coarse = run_fingertip(dataclasses.replace(running_in_setup(linear_kicks=False),
+                                               step_factor=0.75), 3.0,
                            sample=0.01, profile_every=1.0)
     a_ref, t_ref, k_ref = _window(ref.t, ref.friction, 1.0, 3.0)
     a_new, t_new, k_new = _window(new.t, new.friction, 1.0, 3.0)

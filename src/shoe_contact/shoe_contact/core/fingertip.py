@@ -125,6 +125,9 @@ class FingertipSetup:
     adaptive_tolerance: float | None = None
     #: (lo, hi) step factors of the controller (``VerletLugreNetwork``)
     adaptive_step_range: tuple[float, float] = (0.095, 0.6)
+    #: Newton updates of every implicit kick at most (``VerletLugreNetwork.kick_updates``;
+    #: 1: the linearly implicit kicks, docs "Session 6"); None: iterate to the stop test
+    kick_updates: int | None = None
 
     def grid(self) -> BeamGrid:
         """Beams of the circular patch."""
@@ -175,18 +178,21 @@ class FingertipSetup:
             raise ModelParameterError(
                 f"scheme must be 'verlet' or 'exponential', got {self.scheme!r}")
         if self.mirror:
-            if self.sigma1_decay_velocity is not None:
-                raise ModelParameterError("mirror supports the constant sigma1 only")
+            if self.sigma1_decay_velocity is not None or self.adaptive_tolerance is not None:
+                raise ModelParameterError("mirror supports the constant sigma1 and the fixed "
+                                          "step only")
             return (MirroredLugreNetwork(net.K, net.p, net.f_z, x, y,
                                          step_factor=self.step_factor,
                                          running_in=self.running_in,
-                                         implicit_friction=self.implicit_friction), x, y)
+                                         implicit_friction=self.implicit_friction,
+                                         kick_updates=self.kick_updates), x, y)
         return (VerletLugreNetwork(net.K, net.p, net.f_z, step_factor=self.step_factor,
                                    sigma1_decay_velocity=self.sigma1_decay_velocity,
                                    running_in=self.running_in,
                                    implicit_friction=self.implicit_friction,
                                    adaptive_tolerance=self.adaptive_tolerance,
-                                   adaptive_step_range=self.adaptive_step_range), x, y)
+                                   adaptive_step_range=self.adaptive_step_range,
+                                   kick_updates=self.kick_updates), x, y)
 
 
 @dataclass
@@ -325,7 +331,8 @@ RUNNING_IN_STEP_FACTOR = 0.19
 RUNNING_IN_EXPLICIT_STEP_FACTOR = 0.047
 
 
-def running_in_setup(explicit_damping: bool = False, mirror: bool = False) -> FingertipSetup:
+def running_in_setup(explicit_damping: bool = False, mirror: bool = False,
+                     linear_kicks: bool = True) -> FingertipSetup:
     """The fingertip with running-in friction identified against both Fig. 3.5(c) cycles.
 
     Table 3.1/3.2 as read (module docstring) except the two open values and the option:
@@ -334,7 +341,11 @@ def running_in_setup(explicit_damping: bool = False, mirror: bool = False) -> Fi
     Integrated with the locally implicit friction kicks (``implicit_friction``, session 5b)
     at ``RUNNING_IN_STEP_FACTOR``; ``explicit_damping=True`` gives the session-5 set (the
     explicit-damping kicks at their converged ``RUNNING_IN_EXPLICIT_STEP_FACTOR``, the
-    identification's integrator). ``mirror=True`` (implicit kicks only): the y >= 0 half of
+    identification's integrator). ``linear_kicks`` (default, session 6): every implicit
+    kick is one Newton update from the linear extrapolation of the tip speed
+    (``kick_updates=1``, the linearly implicit kicks: 1.6x cheaper per step, the same
+    figures); False: the kicks iterated to the Newton stop test (session 5b).
+    ``mirror=True`` (implicit kicks only): the y >= 0 half of
     the mirror-symmetric patch (``lugre_mirror``, session 6): half the cost, but it is the
     symmetric orbit, which the full network leaves by a symmetry-breaking instability, and
     its cycles are 7.8 N / 0.21 s against 5.6 N / 0.15 s (4-6 s): NOT the figures' setting.
@@ -346,5 +357,6 @@ def running_in_setup(explicit_damping: bool = False, mirror: bool = False) -> Fi
         step_factor=(RUNNING_IN_EXPLICIT_STEP_FACTOR if explicit_damping
                      else RUNNING_IN_STEP_FACTOR),
         implicit_friction=not explicit_damping, mirror=mirror and not explicit_damping,
+        kick_updates=1 if linear_kicks and not explicit_damping else None,
         running_in=RunningIn(RUNNING_IN_RATIO * base.mu_s, RUNNING_IN_RATIO * base.mu_c,
                              RUNNING_IN_DISTANCE))

@@ -169,7 +169,7 @@ class MirroredLugreNetwork:
     def __init__(self, stiffness: sp.spmatrix, params: LugreParams, f_z: FloatArray,
                  x: FloatArray, y: FloatArray, step_factor: float = 0.75,
                  running_in: RunningIn | None = None, implicit_friction: bool = False,
-                 compiled: bool = True) -> None:
+                 compiled: bool = True, kick_updates: int | None = None) -> None:
         """Build the half network of the full one on ``stiffness`` with loads ``f_z``.
 
         Args:
@@ -182,6 +182,7 @@ class MirroredLugreNetwork:
             running_in: as :class:`VerletLugreNetwork`.
             implicit_friction: must be True (the kernel with mirror edges).
             compiled: as :class:`VerletLugreNetwork`.
+            kick_updates: as :class:`VerletLugreNetwork` (None: its default).
 
         Raises:
             ModelParameterError: asymmetric grid, operator or load, or a beam on the axis.
@@ -211,7 +212,8 @@ class MirroredLugreNetwork:
                                        fz[upper], step_factor=step_factor,
                                        running_in=running_in,
                                        implicit_friction=implicit_friction, compiled=compiled,
-                                       edges=mirror_spring_edges(self.K, upper, mirror))
+                                       edges=mirror_spring_edges(self.K, upper, mirror),
+                                       kick_updates=kick_updates)
         # the full network's step (its λ_max may sit in the antisymmetric modes): both then
         # integrate the same discrete system
         self.half.h_max = full.h_max

@@ -456,6 +456,54 @@ def _local_kick(bv: FloatArray, z: FloatArray, rho: FloatArray, a_m: float, beta
 
 
 @_njit
+def _local_kick_linear(bv: FloatArray, z: FloatArray, rho: FloatArray, a_m: float,
+                       beta: float, s0_fz: FloatArray, muc: FloatArray, dmu: FloatArray,
+                       inv_vs2: float, v: FloatArray, c_out: FloatArray,
+                       inv_a_bound: float, inv_mu_s: float) -> int:
+    """The implicit kick by one Newton update from the predictor ``rho`` (linearly implicit).
+
+    One update of :func:`_local_kick`'s Newton iteration, with the rate of the kick's
+    velocity and of the drift linearised at the predictor, c(ρ1) ≈ c(ρ0) + c'(ρ0) (ρ1 - ρ0),
+    floored at σ0 ρ1 / (f_z μ_S,max) (``inv_mu_s`` = 1 / μ_S,max; then the drift keeps
+    |z| within the bristle's reach like the exact flow). The kick's error is that of one
+    Newton step, O((ρ0 - ρ*)^2), with ρ0 the linear extrapolation of the tip speed (error
+    O(h^2 v̈)). The update is clipped to [0, ρ_max], ρ_max = (|b_x| + |b_y|)
+    ``inv_a_bound``, ``inv_a_bound`` = 1 / (A - β μ_S/μ_C) (a bound of the root:
+    A ρ* = |w(ρ*)| <= |b| + β ρ* μ_S/μ_C for |z| within its reach); without the clip the
+    single update went NaN at step factor 0.3. One exponential and two divisions per beam,
+    no stop test (no reduction), no final evaluation. Returns 1.
+    """
+    n = rho.shape[0]
+    for b in range(n):
+        r = rho[b]
+        e = _exp_neg(r * r * inv_vs2)
+        g = muc[b] + dmu[b] * e
+        ig = 1.0 / g
+        c = s0_fz[b] * r * ig
+        dc = s0_fz[b] * (g + 2.0 * r * r * inv_vs2 * dmu[b] * e) * ig * ig
+        zx = z[0, b]
+        zy = z[1, b]
+        bx = bv[0, b]
+        by = bv[1, b]
+        wx = bx + beta * c * zx
+        wy = by + beta * c * zy
+        wn = math.sqrt(wx * wx + wy * wy)
+        den = max(a_m * wn - beta * dc * (wx * zx + wy * zy), 0.05 * a_m * wn)
+        rn = r - (a_m * r - wn) * wn / den if den > 0.0 else 0.0
+        rn = min(max(rn, 0.0), (abs(bx) + abs(by)) * inv_a_bound)
+        rho[b] = rn
+        # floored at σ0 ρ1 / (f_z μ_S,max) <= c(ρ1) (g <= μ_S): the drift then keeps
+        # |z| within μ_S,max f_z / σ0 like the exact flow
+        c_out[b] = max(c + dc * (rn - r), s0_fz[b] * rn * inv_mu_s)
+    inv_a = 1.0 / a_m
+    for b in range(n):
+        c = c_out[b]
+        v[0, b] = (bv[0, b] + beta * c * z[0, b]) * inv_a
+        v[1, b] = (bv[1, b] + beta * c * z[1, b]) * inv_a
+    return 1
+
+
+@_njit
 def _spring_force_signed(u: FloatArray, s_x: float, s_y: float, k_b: float, ei: IntArray,
                          ej: IntArray, ec: FloatArray, es: FloatArray, rd: FloatArray,
                          out: FloatArray) -> None:
@@ -519,6 +567,9 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
     hh = 0.5 * h
     a_m = m + hh * (s1 + s2)  # A = m + h/2 (σ1 + σ2)
     beta = hh * s1  # β = h/2 σ1
+    # 1 / (A - β max μ_S/μ_C): the bound of the kick's root (:func:`_local_kick_linear`)
+    inv_a_bound = 1.0 / max(a_m - beta * max(mu_s / mu_c, mu_s0 / mu_c0), 1e-3 * a_m)
+    inv_mu_s = 1.0 / max(mu_s, mu_s0)
     inv_vs2 = 1.0 / (v_s * v_s)
     v_floor = 1e-3 * v_s  # speed below which the Newton stop counts |Δρ| absolutely
     hdc = h * inv_dc
@@ -550,8 +601,12 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
             px = v[0, b] + (v[0, b] - pv[0, b])
             py = v[1, b] + (v[1, b] - pv[1, b])
             rho[b] = math.sqrt(px * px + py * py)
-        updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst, tol,
-                               v_floor, max_iterations)
+        if max_iterations == 1:
+            updates += _local_kick_linear(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn,
+                                          cst, inv_a_bound, inv_mu_s)
+        else:
+            updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst,
+                                   tol, v_floor, max_iterations)
         for b in range(n):
             vx = vn[0, b]
             vy = vn[1, b]
@@ -589,8 +644,12 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
             bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
             bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
             rho[b] = rp[b]
-        updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst, tol,
-                               v_floor, max_iterations)
+        if max_iterations == 1:
+            updates += _local_kick_linear(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn,
+                                          cst, inv_a_bound, inv_mu_s)
+        else:
+            updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst,
+                                   tol, v_floor, max_iterations)
         for b in range(n):
             impulse[0, b] += hh * fs[0, b] - m * (vn[0, b] - v[0, b])
             impulse[1, b] += hh * fs[1, b] - m * (vn[1, b] - v[1, b])
@@ -631,6 +690,7 @@ def _advance_kernel_implicit_adaptive(u: FloatArray, v: FloatArray, z: FloatArra
     h_next, h_prev, h_lo, h_hi, tol_v = ctl[0], ctl[1], ctl[2], ctl[3], ctl[4]
     inv_vs2 = 1.0 / (v_s * v_s)
     v_floor = 1e-3 * v_s
+    inv_mu_s = 1.0 / max(mu_s, mu_s0)
     s0_fz = np.empty(n)
     wrun = np.empty(n)
     for b in range(n):
@@ -657,6 +717,7 @@ def _advance_kernel_implicit_adaptive(u: FloatArray, v: FloatArray, z: FloatArra
         hh = 0.5 * h
         a_m = m + hh * (s1 + s2)  # A = m + h/2 (σ1 + σ2)
         beta = hh * s1  # β = h/2 σ1
+        inv_a_bound = 1.0 / max(a_m - beta * max(mu_s / mu_c, mu_s0 / mu_c0), 1e-3 * a_m)
         hdc = h * inv_dc
         ratio = h / h_prev
         for b in range(n):
@@ -672,8 +733,12 @@ def _advance_kernel_implicit_adaptive(u: FloatArray, v: FloatArray, z: FloatArra
             pr[0, b] = px
             pr[1, b] = py
             rho[b] = math.sqrt(px * px + py * py)
-        updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst, tol,
-                               v_floor, max_iterations)
+        if max_iterations == 1:
+            updates += _local_kick_linear(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn,
+                                          cst, inv_a_bound, inv_mu_s)
+        else:
+            updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst,
+                                   tol, v_floor, max_iterations)
         err = 0.0
         for b in range(n):
             err = max(err, abs(vn[0, b] - pr[0, b]) + abs(vn[1, b] - pr[1, b]))
@@ -716,8 +781,12 @@ def _advance_kernel_implicit_adaptive(u: FloatArray, v: FloatArray, z: FloatArra
             px = pr[0, b]
             py = pr[1, b]
             rho[b] = math.sqrt(px * px + py * py)
-        updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst, tol,
-                               v_floor, max_iterations)
+        if max_iterations == 1:
+            updates += _local_kick_linear(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn,
+                                          cst, inv_a_bound, inv_mu_s)
+        else:
+            updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst,
+                                   tol, v_floor, max_iterations)
         for b in range(n):
             err = max(err, abs(vn[0, b] - pr[0, b]) + abs(vn[1, b] - pr[1, b]))
         for b in range(n):
@@ -991,6 +1060,7 @@ class VerletLugreNetwork:
         edges: tuple[IntArray, IntArray, FloatArray, FloatArray, FloatArray] | None = None,
         adaptive_tolerance: float | None = None,
         adaptive_step_range: tuple[float, float] = (0.095, 0.6),
+        kick_updates: int | None = None,
     ) -> None:
         """Create the network at rest.
 
@@ -1016,6 +1086,11 @@ class VerletLugreNetwork:
                 (:func:`_advance_kernel_implicit_adaptive`: the step is chosen so that the
                 second difference of the tip velocities stays near η v_s); None (default):
                 the fixed step h_max. ``implicit_friction`` and ``compiled`` only.
+            kick_updates: Newton updates of every implicit kick at most
+                (``implicit_friction``): None, the default, iterates to the Newton stop test
+                (:data:`LOCAL_NEWTON_TOLERANCE`, at most 8); 1: the linearly implicit kick
+                (:func:`_local_kick_linear`: one update from the predictor; steps up
+                to half :func:`implicit_step_cap`).
             adaptive_step_range: (lo, hi) step factors of the controller's steps,
                 h = factor * 2 / ω_max; hi at most 0.9 of the kick's single-root bound
                 (2 :func:`implicit_step_cap`).
@@ -1087,11 +1162,27 @@ class VerletLugreNetwork:
                              p.mass / (p.sigma1 + p.sigma2))
         self._params = np.array([p.mass, p.k_b, p.sigma0, p.sigma1, p.sigma2, p.mu_s, p.mu_c,
                                  p.v_s, p.alpha, v_d])
+        if kick_updates is None:
+            kick_updates = LOCAL_NEWTON_MAX_ITERATIONS
+        if not 1 <= int(kick_updates) <= 50:
+            raise ModelParameterError(f"kick_updates must be in [1, 50], got {kick_updates}")
+        self.kick_updates = int(kick_updates)
         self.adaptive_tolerance = adaptive_tolerance
+        if (self.kick_updates == 1 and self.implicit_friction
+                and self.h_max > 0.5 * implicit_step_cap(p, running_in)):
+            raise ModelParameterError(
+                "kick_updates=1 (linearly implicit kicks) needs a step of at most half the "
+                f"kick's cap ({0.5 * implicit_step_cap(p, running_in):.3g} s), got "
+                f"{self.h_max:.3g} s: at the cap the single update went NaN on a near-"
+                "unloaded beam (docs 'Session 6')")
         if adaptive_tolerance is not None:
             if not (self.implicit_friction and self.compiled):
                 raise ModelParameterError("adaptive_tolerance needs implicit_friction and the "
                                           "compiled kernel")
+            if self.kick_updates < 2:
+                raise ModelParameterError(
+                    "adaptive_tolerance needs iterated kicks (kick_updates >= 2): the "
+                    "linearly implicit kick went NaN at the controller's large steps")
             if not (np.isfinite(adaptive_tolerance) and adaptive_tolerance > 0.0):
                 raise ModelParameterError(
                     f"adaptive_tolerance must be > 0, got {adaptive_tolerance}")
@@ -1150,8 +1241,8 @@ class VerletLugreNetwork:
             steps = _advance_kernel_implicit_adaptive(
                 self._u, self._v, self._z, self.s, sd, duration, self._ctl, self._pv,
                 self._ei, self._ej, self._ec, self._es, self._rd, self.f_z, self._params,
-                self._impulse, dist, run_in, LOCAL_NEWTON_TOLERANCE,
-                LOCAL_NEWTON_MAX_ITERATIONS, self.adaptive_stats)
+                self._impulse, dist, run_in, LOCAL_NEWTON_TOLERANCE, self.kick_updates,
+                self.adaptive_stats)
             self.newton_updates += int(self.adaptive_stats[1] - before)
             self.kicks += 2 * steps
         elif self.implicit_friction:
@@ -1162,7 +1253,7 @@ class VerletLugreNetwork:
                 self.newton_updates += _advance_kernel_implicit(
                     self._u, self._v, self._z, self.s, sd, h, steps, self._ei, self._ej,
                     self._ec, self._es, self._rd, self.f_z, self._params, self._impulse, dist,
-                    run_in, LOCAL_NEWTON_TOLERANCE, LOCAL_NEWTON_MAX_ITERATIONS, self._pv)
+                    run_in, LOCAL_NEWTON_TOLERANCE, self.kick_updates, self._pv)
                 self.kicks += 2 * steps
             else:
                 advance_reference_implicit(self.u, self.v, self.z, self.s, sd, h, steps,
