@@ -58,6 +58,13 @@ Session 5b: the profile now runs the locally implicit friction kicks
 ~3x real time instead of 1.5-1.9x, cycles within ~4 % of the small-step reference. The
 10x target is not reached for this set: the slip avalanche at the end of every cycle needs
 h <~ 1.3e-5 s (docs "Session 5b").
+
+Session 6 (docs "Session 6"): the profile's kicks are linearly implicit (one Newton update
+from the extrapolated tip speed, ``kick_updates=1``): 7.3x real time instead of 4.4x, the
+same figures (5.68 N / 0.155 s, 6.99 N / 0.181 s). Options, not the figures' setting:
+``mirror`` (the y >= 0 half network, ``lugre_mirror``: half the cost, but the symmetric
+orbit, which the full network leaves by a symmetry-breaking instability; its cycles are
+~40 % long) and ``adaptive_tolerance`` (a step-size controller; a cliff at η 0.012).
 """
 
 from __future__ import annotations

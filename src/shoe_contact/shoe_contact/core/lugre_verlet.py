@@ -84,6 +84,13 @@ reference within ~5 % at step factor 0.19 (h = 1.2e-5 s) and are 25-35 % small a
 :func:`advance_reference_implicit` is the numpy formulation (root by bisection to
 convergence); :func:`_advance_kernel_implicit` the compiled one.
 
+Session 6 (docs/shoe_contact.md "Session 6"): the implicit kernel stops its Newton loop by
+a tolerance (:data:`LOCAL_NEWTON_TOLERANCE`) and starts it from linear extrapolations of the
+velocity; ``kick_updates=1`` makes every kick one Newton update with the rate linearised
+(:func:`_local_kick_linear`, the linearly implicit kick, steps up to half the kick cap);
+``adaptive_tolerance`` chooses the step per step (:func:`_advance_kernel_implicit_adaptive`);
+``edges`` with a y sign per edge carry the mirror half of :mod:`shoe_contact.core.lugre_mirror`.
+
 :func:`advance_reference` is the numpy formulation (vectorized, K applied as a sparse matrix);
 :func:`_advance_kernel` computes the same steps with scalar loops that numba compiles
 (``@numba.njit(cache=True, fastmath=True, error_model="numpy")``) into vectorised per-beam
