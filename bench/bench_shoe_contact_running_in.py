@@ -282,6 +282,9 @@ def main() -> None:
                     metavar=("LO", "HI"), help="step factors of the controller")
     ap.add_argument("--kick-updates", type=int, default=None,
                     help="Newton updates per implicit kick at most (1: linearly implicit)")
+    ap.add_argument("--slaved-unloaded", action="store_true",
+                    help="with linear kicks: the near-unloaded beams' kicks with the bristle "
+                         "slaved (refine_unloaded, session 6b; admits the controller)")
     ap.add_argument("--no-running-in", action="store_true",
                     help="the checks of the profile's network without running-in")
     args = ap.parse_args()
@@ -304,6 +307,8 @@ def main() -> None:
                                adaptive_tolerance=args.adaptive_tolerance)
     if args.kick_updates is not None:
         prof = dataclasses.replace(prof, kick_updates=args.kick_updates)
+    if args.slaved_unloaded:
+        prof = dataclasses.replace(prof, refine_unloaded=True)
     if args.adaptive_range is not None:
         prof = dataclasses.replace(prof, adaptive_step_range=(args.adaptive_range[0],
                                                               args.adaptive_range[1]))

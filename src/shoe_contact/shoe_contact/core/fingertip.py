@@ -135,6 +135,9 @@ class FingertipSetup:
     #: Newton updates of every implicit kick at most (``VerletLugreNetwork.kick_updates``;
     #: 1: the linearly implicit kicks, docs "Session 6"); None: iterate to the stop test
     kick_updates: int | None = None
+    #: with ``kick_updates=1``: iterate the kicks of the near-unloaded beams
+    #: (``VerletLugreNetwork.refine_unloaded``, docs "Session 6b"); full network only
+    refine_unloaded: bool = False
 
     def grid(self) -> BeamGrid:
         """Beams of the circular patch."""
@@ -185,9 +188,10 @@ class FingertipSetup:
             raise ModelParameterError(
                 f"scheme must be 'verlet' or 'exponential', got {self.scheme!r}")
         if self.mirror:
-            if self.sigma1_decay_velocity is not None or self.adaptive_tolerance is not None:
-                raise ModelParameterError("mirror supports the constant sigma1 and the fixed "
-                                          "step only")
+            if (self.sigma1_decay_velocity is not None or self.adaptive_tolerance is not None
+                    or self.refine_unloaded):
+                raise ModelParameterError("mirror supports the constant sigma1, the fixed "
+                                          "step and refine_unloaded False only")
             return (MirroredLugreNetwork(net.K, net.p, net.f_z, x, y,
                                          step_factor=self.step_factor,
                                          running_in=self.running_in,
@@ -199,7 +203,8 @@ class FingertipSetup:
                                    implicit_friction=self.implicit_friction,
                                    adaptive_tolerance=self.adaptive_tolerance,
                                    adaptive_step_range=self.adaptive_step_range,
-                                   kick_updates=self.kick_updates), x, y)
+                                   kick_updates=self.kick_updates,
+                                   refine_unloaded=self.refine_unloaded), x, y)
 
 
 @dataclass

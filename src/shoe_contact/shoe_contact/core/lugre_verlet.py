@@ -402,6 +402,11 @@ def _advance_kernel_running_in(u: FloatArray, v: FloatArray, z: FloatArray, s: F
 #: arguments (a global would be frozen into numba's cache).
 LOCAL_NEWTON_TOLERANCE = 1e-3
 LOCAL_NEWTON_MAX_ITERATIONS = 8
+#: ``refine_unloaded``: beams with f_z <= this fraction of the largest load get their linear
+#: kick iterated (:func:`_local_kick_linear` ``refine``). The fingertip's four corner beams
+#: sit at the load floor (1e-9 of the peak: the Fig. 3.4 polynomial is clipped at 0 there);
+#: the next-lightest beams carry 1e-3 of it.
+UNLOADED_LOAD_FRACTION = 1e-6
 
 
 @_njit
@@ -479,6 +484,7 @@ def _local_kick_linear(bv: FloatArray, z: FloatArray, rho: FloatArray, a_m: floa
     A ρ* = |w(ρ*)| <= |b| + β ρ* μ_S/μ_C for |z| within its reach); without the clip the
     single update went NaN at step factor 0.3. One exponential and two divisions per beam,
     no stop test (no reduction), no final evaluation. Returns 1.
+
     """
     n = rho.shape[0]
     for b in range(n):
@@ -508,6 +514,34 @@ def _local_kick_linear(bv: FloatArray, z: FloatArray, rho: FloatArray, a_m: floa
         v[0, b] = (bv[0, b] + beta * c * z[0, b]) * inv_a
         v[1, b] = (bv[1, b] + beta * c * z[1, b]) * inv_a
     return 1
+
+
+@_njit
+def _slaved_kicks(slaved: IntArray, bv: FloatArray, rho: FloatArray, a_slaved: float,
+                  s0_fz: FloatArray, muc: FloatArray, dmu: FloatArray, inv_vs2: float,
+                  v: FloatArray, c_out: FloatArray) -> None:
+    """The kicks of the beams ``slaved`` with their bristle slaved to the speed (session 6b).
+
+    Overwrites what :func:`_local_kick_linear` wrote for them. A near-unloaded beam (f_z at
+    the load floor, :data:`UNLOADED_LOAD_FRACTION`) has the bristle rate c = σ0 ρ / (f_z g)
+    ~1e14 1/s at the tip speeds of the run, so c h ~ 1e9: over a step the bristle sits on
+    its sliding value z = v / c (σ0 z = f_z g v̂, (3.7a) at ż = 0) and σ1 ż = 0. Then the
+    kick A v - β c(|v|) z = b, with z = v_0 / c(|v_0|) along v, is A v - β v = b:
+    v = b / (A - β) = b / (m + h σ2 / 2) (``a_slaved`` = A - β), linear and exact in that
+    limit; the rate returned for the drift is the exact c(|v|). The single Newton update
+    of the linear kick is not damped on such a beam: measured, at step factor 0.4 a corner
+    beam of f_z = 3.3e-9 N went from 0.37 to 10 m/s in two steps and the run went NaN.
+    """
+    inv_a = 1.0 / a_slaved
+    for k in range(slaved.shape[0]):
+        b = slaved[k]
+        vx = bv[0, b] * inv_a
+        vy = bv[1, b] * inv_a
+        r = math.sqrt(vx * vx + vy * vy)
+        rho[b] = r
+        c_out[b] = s0_fz[b] * r / (muc[b] + dmu[b] * _exp_neg(r * r * inv_vs2))
+        v[0, b] = vx
+        v[1, b] = vy
 
 
 @_njit
@@ -541,12 +575,24 @@ def _spring_force_signed(u: FloatArray, s_x: float, s_y: float, k_b: float, ei: 
 
 
 @_njit
+def _spring_forces(u: FloatArray, s_x: float, s_y: float, k_b: float, ei: IntArray,
+                   ej: IntArray, ec: FloatArray, es: FloatArray, rd: FloatArray,
+                   out: FloatArray, signed: bool) -> None:
+    """:func:`_spring_force_signed` if ``signed``, else :func:`_spring_force` (es all 1)."""
+    if signed:
+        _spring_force_signed(u, s_x, s_y, k_b, ei, ej, ec, es, rd, out)
+    else:
+        _spring_force(u, s_x, s_y, k_b, ei, ej, ec, rd, out)
+
+
+@_njit
 def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
                              s_dot: FloatArray, h: float, steps: int, ei: IntArray,
                              ej: IntArray, ec: FloatArray, es: FloatArray, rd: FloatArray,
                              f_z: FloatArray, params: FloatArray, impulse: FloatArray,
                              dist: FloatArray, run_in: FloatArray, tol: float,
-                             max_iterations: int, pv: FloatArray) -> int:
+                             max_iterations: int, pv: FloatArray,
+                             refine: IntArray) -> int:
     """``steps`` steps of the locally implicit friction kicks, in place; Newton updates.
 
     :class:`VerletLugreNetwork` with ``implicit_friction=True``. u, v, z, impulse (2, N)
@@ -594,7 +640,13 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
     muc = np.empty(n)
     dmu = np.empty(n)
     updates = 0
-    _spring_force_signed(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs)
+    # no mirror ghost edge: the unsigned spring loop (15 % cheaper; the same bits, the
+    # sign 1.0 multiplies exactly)
+    signed = False
+    for e in range(es.shape[0]):
+        if es[e] != 1.0:
+            signed = True
+    _spring_forces(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs, signed)
     for _ in range(steps):
         for b in range(n):
             # (running-in) μ_S(d), μ_C(d) frozen over the step at the start-of-step distance
@@ -611,6 +663,9 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
         if max_iterations == 1:
             updates += _local_kick_linear(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn,
                                           cst, inv_a_bound, inv_mu_s)
+            if refine.shape[0] > 0:
+                _slaved_kicks(refine, bv, rho, a_m - beta, s0_fz, muc, dmu, inv_vs2, vn,
+                              cst)
         else:
             updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst,
                                    tol, v_floor, max_iterations)
@@ -646,7 +701,7 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
             z[1, b] = a * z[1, b] + phi * vy
         s[0] += h * s_dot[0]
         s[1] += h * s_dot[1]
-        _spring_force_signed(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs)
+        _spring_forces(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs, signed)
         for b in range(n):
             bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
             bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
@@ -654,6 +709,9 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
         if max_iterations == 1:
             updates += _local_kick_linear(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn,
                                           cst, inv_a_bound, inv_mu_s)
+            if refine.shape[0] > 0:
+                _slaved_kicks(refine, bv, rho, a_m - beta, s0_fz, muc, dmu, inv_vs2, vn,
+                              cst)
         else:
             updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst,
                                    tol, v_floor, max_iterations)
@@ -673,14 +731,19 @@ def _advance_kernel_implicit_adaptive(u: FloatArray, v: FloatArray, z: FloatArra
                                       rd: FloatArray, f_z: FloatArray, params: FloatArray,
                                       impulse: FloatArray, dist: FloatArray,
                                       run_in: FloatArray, tol: float,
-                                      max_iterations: int, stats: FloatArray) -> int:
+                                      max_iterations: int, stats: FloatArray,
+                                      h_linear: float, refine: IntArray) -> int:
     """:func:`_advance_kernel_implicit` with a step-size controller; returns the step count.
 
     The same step (kick, drift, kick) at a step h_n chosen per step. ``ctl`` = [h_next,
     h_prev, h_lo, h_hi, η v_ref] (h_next, h_prev updated in place, carried over calls), ``pv``
     (2, N) the previous step's v* (the predictor, carried over calls), ``stats`` += [steps,
     Newton updates, Σ h^2 ... unused 0]. Integrates exactly ``duration`` (the last step is
-    shortened; a remainder below 2 h is split in two equal steps).
+    shortened; a remainder below 2 h is split in two equal steps). Kick per step (session
+    6b): a step h <= ``h_linear`` takes the linearly implicit kicks
+    (:func:`_local_kick_linear`), a larger one the kicks iterated to the stop test
+    (``tol``, ``max_iterations``); ``h_linear`` = 0: always iterated (the session-6 option),
+    half :func:`implicit_step_cap`: the linear kick wherever it is admitted.
 
     Error indicator (free: it reuses the Newton predictors): the first kick's predictor
     v + (h_n / h_{n-1}) (v - v*_{n-1}) and the second's 2 v* - v extrapolate the velocity
@@ -714,7 +777,11 @@ def _advance_kernel_implicit_adaptive(u: FloatArray, v: FloatArray, z: FloatArra
     updates = 0
     steps = 0
     left = duration
-    _spring_force_signed(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs)
+    signed = False  # as in :func:`_advance_kernel_implicit`
+    for e in range(es.shape[0]):
+        if es[e] != 1.0:
+            signed = True
+    _spring_forces(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs, signed)
     while left > 0.0:
         h = min(h_next, left)
         if left - h < 1e-9 * h:
@@ -740,9 +807,12 @@ def _advance_kernel_implicit_adaptive(u: FloatArray, v: FloatArray, z: FloatArra
             pr[0, b] = px
             pr[1, b] = py
             rho[b] = math.sqrt(px * px + py * py)
-        if max_iterations == 1:
+        if h <= h_linear:
             updates += _local_kick_linear(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn,
                                           cst, inv_a_bound, inv_mu_s)
+            if refine.shape[0] > 0:
+                _slaved_kicks(refine, bv, rho, a_m - beta, s0_fz, muc, dmu, inv_vs2, vn,
+                              cst)
         else:
             updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst,
                                    tol, v_floor, max_iterations)
@@ -781,16 +851,19 @@ def _advance_kernel_implicit_adaptive(u: FloatArray, v: FloatArray, z: FloatArra
             z[1, b] = a * z[1, b] + phi * vy
         s[0] += h * s_dot[0]
         s[1] += h * s_dot[1]
-        _spring_force_signed(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs)
+        _spring_forces(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs, signed)
         for b in range(n):
             bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
             bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
             px = pr[0, b]
             py = pr[1, b]
             rho[b] = math.sqrt(px * px + py * py)
-        if max_iterations == 1:
+        if h <= h_linear:
             updates += _local_kick_linear(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn,
                                           cst, inv_a_bound, inv_mu_s)
+            if refine.shape[0] > 0:
+                _slaved_kicks(refine, bv, rho, a_m - beta, s0_fz, muc, dmu, inv_vs2, vn,
+                              cst)
         else:
             updates += _local_kick(bv, z, rho, a_m, beta, s0_fz, muc, dmu, inv_vs2, vn, cst,
                                    tol, v_floor, max_iterations)
@@ -1033,6 +1106,22 @@ def advance_reference_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: F
         v[:] = v_new
 
 
+def slaved_kicks_reference(b: FloatArray, a_slaved: float, f_z: FloatArray, sigma0: float,
+                           mu_c: FloatArray, mu_s: FloatArray, v_s: float,
+                           ) -> tuple[FloatArray, FloatArray]:
+    """The numpy formulation of :func:`_slaved_kicks`: (v (N, 2), rate c (N,)).
+
+    v = b / (A - β) (the kick with the bristle on its sliding value, σ1 ż = 0) and the
+    bristle rate c = σ0 |v| / (f_z g(|v|)) of (3.7a), g of (3.8) with α = 2; ``b`` (N, 2)
+    the kick's right-hand side m v + h/2 (F_s - σ0 z), ``mu_c``, ``mu_s`` per beam.
+    """
+    v: FloatArray = np.asarray(b, dtype=float) / a_slaved
+    speed = np.hypot(v[:, 0], v[:, 1])
+    g = mu_c + (mu_s - mu_c) * np.exp(-((speed / v_s) ** 2))
+    c: FloatArray = sigma0 * speed / (f_z * g)
+    return v, c
+
+
 def max_spring_eigenvalue(stiffness: sp.spmatrix) -> float:
     """λ_max of the (symmetric, positive semidefinite) spring operator K."""
     k = sp.csr_matrix(stiffness)
@@ -1068,6 +1157,7 @@ class VerletLugreNetwork:
         adaptive_tolerance: float | None = None,
         adaptive_step_range: tuple[float, float] = (0.095, 0.6),
         kick_updates: int | None = None,
+        refine_unloaded: bool = False,
     ) -> None:
         """Create the network at rest.
 
@@ -1097,10 +1187,15 @@ class VerletLugreNetwork:
                 (``implicit_friction``): None, the default, iterates to the Newton stop test
                 (:data:`LOCAL_NEWTON_TOLERANCE`, at most 8); 1: the linearly implicit kick
                 (:func:`_local_kick_linear`: one update from the predictor; steps up
-                to half :func:`implicit_step_cap`).
+                to half :func:`implicit_step_cap`; with ``adaptive_tolerance`` the
+                controller's steps above half the cap take the iterated kick).
             adaptive_step_range: (lo, hi) step factors of the controller's steps,
                 h = factor * 2 / ω_max; hi at most 0.9 of the kick's single-root bound
                 (2 :func:`implicit_step_cap`).
+            refine_unloaded: with ``kick_updates=1``, iterate the kicks of the near-unloaded
+                beams (f_z <= :data:`UNLOADED_LOAD_FRACTION` of the largest; session 6b):
+                then the linear kicks are admitted up to the kick's cap and with
+                ``adaptive_tolerance`` at every step. False (default): the session-6 kicks.
 
         Raises:
             ModelParameterError: invalid parameters, step factor or v_d.
@@ -1148,6 +1243,9 @@ class VerletLugreNetwork:
         self._run_in = (np.zeros(3) if running_in is None else np.array(
             [running_in.mu_s0, running_in.mu_c0, 1.0 / running_in.distance]))
         self.f_z = np.zeros(self.n)
+        #: beams whose linear kick is iterated (``refine_unloaded``; set by set_normal_load)
+        self.refine_unloaded = bool(refine_unloaded)
+        self._refine = np.zeros(0, dtype=np.int64)
         self.set_normal_load(f_z)
         # state rows x and y ((2, N), contiguous for the kernel); u, v, z are (N, 2) views
         self._u = np.zeros((2, self.n))
@@ -1175,7 +1273,7 @@ class VerletLugreNetwork:
             raise ModelParameterError(f"kick_updates must be in [1, 50], got {kick_updates}")
         self.kick_updates = int(kick_updates)
         self.adaptive_tolerance = adaptive_tolerance
-        if (self.kick_updates == 1 and self.implicit_friction
+        if (self.kick_updates == 1 and self.implicit_friction and not self.refine_unloaded
                 and self.h_max > 0.5 * implicit_step_cap(p, running_in)):
             raise ModelParameterError(
                 "kick_updates=1 (linearly implicit kicks) needs a step of at most half the "
@@ -1186,10 +1284,6 @@ class VerletLugreNetwork:
             if not (self.implicit_friction and self.compiled):
                 raise ModelParameterError("adaptive_tolerance needs implicit_friction and the "
                                           "compiled kernel")
-            if self.kick_updates < 2:
-                raise ModelParameterError(
-                    "adaptive_tolerance needs iterated kicks (kick_updates >= 2): the "
-                    "linearly implicit kick went NaN at the controller's large steps")
             if not (np.isfinite(adaptive_tolerance) and adaptive_tolerance > 0.0):
                 raise ModelParameterError(
                     f"adaptive_tolerance must be > 0, got {adaptive_tolerance}")
@@ -1204,6 +1298,12 @@ class VerletLugreNetwork:
             #: controller state [h_next, h_prev, h_lo, h_hi, η v_s] and the predictor v*
             h0 = min(max(self.h_max, h_lo), h_hi)
             self._ctl = np.array([h0, h0, h_lo, h_hi, adaptive_tolerance * p.v_s])
+            #: kick_updates=1 with the controller (session 6b): steps up to half the kick's
+            #: cap take the linear kick, larger ones the iterated kick (it went NaN there)
+            self._h_linear = (0.0 if self.kick_updates != 1 else
+                              math.inf if self.refine_unloaded else 0.5 * cap)
+            self._adaptive_iterations = (LOCAL_NEWTON_MAX_ITERATIONS if self.kick_updates == 1
+                                         else self.kick_updates)
         #: v* of the last step of the implicit kernels (their Newton predictor), (2, N)
         self._pv = np.zeros((2, self.n))
         #: [steps, Newton updates] of the adaptive kernel since construction
@@ -1220,6 +1320,9 @@ class VerletLugreNetwork:
         if f.shape != (self.n,) or not np.all(np.isfinite(f)):
             raise ModelParameterError(f"need {self.n} finite normal loads")
         self.f_z = np.maximum(f, 1e-9 * max(float(np.max(f)) if f.size else 0.0, 1e-9))
+        if self.refine_unloaded:
+            self._refine = np.flatnonzero(
+                self.f_z <= UNLOADED_LOAD_FRACTION * float(np.max(self.f_z))).astype(np.int64)
         if hasattr(self, "_z"):
             reach = self.coefficients()[0] * self.f_z / self.p.sigma0
             mag = np.hypot(self._z[0], self._z[1])
@@ -1248,8 +1351,9 @@ class VerletLugreNetwork:
             steps = _advance_kernel_implicit_adaptive(
                 self._u, self._v, self._z, self.s, sd, duration, self._ctl, self._pv,
                 self._ei, self._ej, self._ec, self._es, self._rd, self.f_z, self._params,
-                self._impulse, dist, run_in, LOCAL_NEWTON_TOLERANCE, self.kick_updates,
-                self.adaptive_stats)
+                self._impulse, dist, run_in, LOCAL_NEWTON_TOLERANCE,
+                self._adaptive_iterations, self.adaptive_stats, self._h_linear,
+                self._refine)
             self.newton_updates += int(self.adaptive_stats[1] - before)
             self.kicks += 2 * steps
         elif self.implicit_friction:
@@ -1260,7 +1364,8 @@ class VerletLugreNetwork:
                 self.newton_updates += _advance_kernel_implicit(
                     self._u, self._v, self._z, self.s, sd, h, steps, self._ei, self._ej,
                     self._ec, self._es, self._rd, self.f_z, self._params, self._impulse, dist,
-                    run_in, LOCAL_NEWTON_TOLERANCE, self.kick_updates, self._pv)
+                    run_in, LOCAL_NEWTON_TOLERANCE, self.kick_updates, self._pv,
+                    self._refine)
                 self.kicks += 2 * steps
             else:
                 advance_reference_implicit(self.u, self.v, self.z, self.s, sd, h, steps,
