@@ -26,8 +26,7 @@ t -o "$OUT/slip_mu0.05_recovered_right_1khz.mcap" $K --mu 0.05 --slip-side right
 t -o "$OUT/slip_mu0.10_fall_left_1khz.mcap" $K --mu 0.1 --slip-side left --patch-length 0.6 --seed 302
 
 # ch. 6.5's recovered sequence S1 -> S3 -> S4 -> S2 -> S1 (docs/gait_sim.md, "Phase sequences"):
-# 0.9 m/s, soapy patch mu_s 0.55 / mu_d 0.12 (with the session-6b weight-transfer default the
-# heel lands faster and the session-5 setting, 1.0 m/s / mu_d 0.1, slips at the heel strike),
-# compensatory step with a softer swing hip (step_kp_hip 225; the default 900 lifts the
-# slipped foot). Cut at 3.6 s
-t -o "$OUT/slip_mu0.12_recovered_s3s4s2_left_100hz.mcap" --scenario slip --speed 0.9 --rate 100 --slip-step 2 --mu 0.12 --mu-static 0.55 --slip-side left --patch-length 0.45 --gait step_kp_hip=225 --duration 3.6 --seed 205
+# 1.0 m/s, soap patch (Table 2.1), compensatory step with a softer swing hip (step_kp_hip 225;
+# the default 900 lifts the slipped foot). Cut at 3.6 s, 1.3 s after the onset: run on, the
+# walker falls at 4.36 s (the other recovered trials fall 0.55-0.6 s after their 2-s windows)
+t -o "$OUT/slip_mu0.10_recovered_s3s4s2_left_100hz.mcap" --scenario slip --speed 1.0 --rate 100 --slip-step 2 --mu 0.1 --slip-side left --patch-length 0.45 --gait step_kp_hip=225 --duration 3.6 --seed 205

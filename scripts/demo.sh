@@ -17,11 +17,8 @@ mkdir -p "$OUT" "$(dirname "$TRIAL")"
 say() { printf '[demo] %s\n' "$*"; }
 
 if [ ! -f "$TRIAL" ]; then
-  # a 0.25 m patch: one slide of ~3 cm, recovered without a compensatory step. With the
-  # session-6 gait a 0.3 m patch ends the slide at its edge and the reaction step falls;
-  # 0.35-0.5 m patches recover with the reaction step sliding too (docs/gait_sim.md)
-  say "simulating the slip trial $TRIAL (gait_sim: 1.2 m/s, right heel strike on a 0.25 m patch of mu = 0.05)"
-  gait_sim trial -o "$TRIAL" --scenario slip --slip-side right --mu 0.05 --patch-length 0.25 \
+  say "simulating the slip trial $TRIAL (gait_sim: 1.2 m/s, right heel strike on a 0.3 m patch of mu = 0.05)"
+  gait_sim trial -o "$TRIAL" --scenario slip --slip-side right --mu 0.05 --patch-length 0.3 \
     --speed 1.2 --seed 3 --duration 6
 fi
 

@@ -177,13 +177,13 @@ def test_fitted_shoe_scales_every_shoe_length():
 
 
 def test_small_subject_walks_in_a_fitted_shoe():
-    """1.55 m / 50 kg at 1.3 m/s: in the shared 0.27 m shoe (a 0.266 m foot's) the swing toe
-    scuffs the floor every stride and the walker falls; in a shoe fitted to its 0.236 m foot
-    it walks without a slip or a scuff (docs/gait_sim.md, session 6b)."""
+    """1.55 m / 50 kg at 1.7 m/s: in the shared 0.27 m shoe (a 0.266 m foot's) the swing toe
+    scuffs the floor (every stride from 1.3 m/s) and the walker falls; in a shoe fitted to its
+    0.236 m foot it walks without a slip or a scuff (docs/gait_sim.md, session 6b)."""
     from gait_sim.core.anthropometrics import subject_from_height_mass
 
     def walk(fit: bool) -> Trial:
-        tr = Trial(TrialConfig(duration=6.0, rate=100.0, speed=1.3, noisy=False,
+        tr = Trial(TrialConfig(duration=6.0, rate=100.0, speed=1.7, noisy=False,
                                subject=subject_from_height_mass(1.55, 50.0), fit_shoe=fit))
         for _ in tr.blocks():
             pass

@@ -107,11 +107,11 @@ class GaitParams:
     swing_lead: float = 0.05           # [-] swing targets run this much phase ahead (lag)
     clearance_knee: float = 0.15       # [rad] extra swing knee flexion at mid-swing
     clearance_width: float = 0.35      # [-] phase span of the clearance bump from 0.6
-    retraction: float = 0.16           # [rad] extra swing-thigh retraction over late swing at
-    retraction_slope: float = 0.5      # 1.2 m/s, plus this [rad s/m] per m/s faster (less
+    retraction: float = 0.12           # [rad] extra swing-thigh retraction over late swing at
+    retraction_slope: float = 0.3      # 1.2 m/s, plus this [rad s/m] per m/s faster (less
     retraction_min: float = 0.1        # when slower, down to retraction_min [rad])
-    retraction_start: float = 0.835    # [-] swing phase where the retraction ramp (0.1 long) starts
-    # (session 6b defaults, with the weight-transfer law below; before: 0.12, 0.3, 0.85)
+    retraction_start: float = 0.85     # [-] swing phase where the retraction ramp (0.1 long) starts
+    # (the weight-transfer preset WEIGHT_TRANSFER_GAIT below uses 0.16, 0.5, 0.835)
     clearance_ankle: float = 0.1       # [rad] minimum swing ankle dorsiflexion after toe-off
     kp_knee_preswing: float = 100.0    # trailing stance knee after the other heel strike (0: off)
     kd_knee_preswing: float = 10.0
@@ -121,11 +121,11 @@ class GaitParams:
     preswing_phase_rate: float = 1.0   # [-] rate at which the trailing stance leg's knee/ankle
     # reference runs through pre-swing (phase > 0.5): < 1 delays the toe-off posture (1: the
     # reference's timing, the default)
-    ds_transfer: float = 0.17          # [-] phase span over which the trailing leg hands its
+    ds_transfer: float = 0.0           # [-] phase span over which the trailing leg hands its
     # share of the body weight to the leading leg after the other heel strike (double-stance
     # weight-transfer law, in the spirit of the seed's double-stance controller (4.3)-(4.4));
-    # 0: off (the trailing foot rolls off when it reaches its toe-off posture; the default
-    # before session 6b)
+    # 0: off, the default (the trailing foot rolls off when it reaches its toe-off posture;
+    # the law's other parameters below are those of WEIGHT_TRANSFER_GAIT, session 6)
     ds_transfer_gain: float = 1.0      # [N/N] virtual floor force per N of trailing-load error
     ds_transfer_shape: float = 1.0     # [-] trailing share of the load (1 - s)^shape, s: 0 -> 1
     ds_transfer_plateau: float = 0.55  # [-] ... capped at this share: min(plateau, (1 - s)^shape)
@@ -151,6 +151,18 @@ class GaitParams:
         """Stride time at a speed (stride length grows with sqrt(speed))."""
         v = self.speed if speed is None else speed
         return ref.stride_time * math.sqrt(ref.speed / v)
+
+
+#: The double-stance weight-transfer gait of session 6 (docs/gait_sim.md, "Double stance"):
+#: the law on, an earlier and larger swing retraction. 27.8 % double stance at 1.2 m/s (the
+#: default gait: 23.0 %); not the default because slip onsets move up to ~85 ms after heel
+#: strike and the slip detector's gait_sim profile, placed on the default gait, then flags 3
+#: of 697 normal stances of a fresh set. ``GaitParams(**WEIGHT_TRANSFER_GAIT)`` or
+#: ``gait_sim trial --gait ds_transfer=0.17 --gait retraction_start=0.835 --gait
+#: retraction=0.16 --gait retraction_slope=0.5``.
+WEIGHT_TRANSFER_GAIT: dict[str, float] = {
+    "ds_transfer": 0.17, "retraction_start": 0.835, "retraction": 0.16,
+    "retraction_slope": 0.5}
 
 
 @dataclass
