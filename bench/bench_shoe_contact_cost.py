@@ -125,6 +125,22 @@ def main() -> None:
             ("running_in_setup(linear_kicks=False) + step-size controller eta 0.008, step "
              "factors 0.095-0.6 (session 6 option; cliff at eta 0.012)",
              dataclasses.replace(running_in_setup(linear_kicks=False), adaptive_tolerance=0.008)),
+            ("running_in_setup() + slaved-bristle unloaded beams (refine_unloaded, session "
+             "6b option): the fixed step 0.19 (5.24 N / 6.74 N, -19 % / -16 %)",
+             dataclasses.replace(running_in_setup(), refine_unloaded=True)),
+            ("running_in_setup() + refine_unloaded + step-size controller eta 0.006, step "
+             "factors 0.095-0.6 (session 6b option: every kick linear; transient 5.97 N at "
+             "eta 0.006 but 5.22-5.33 N at 0.0059 / 0.0061: NOT the figures)",
+             dataclasses.replace(running_in_setup(), refine_unloaded=True,
+                                 adaptive_tolerance=0.006)),
+            ("running_in_setup() + refine_unloaded + controller eta 0.01 (session 6b: "
+             "transient 5.51 N, -15 %: NOT the figures)",
+             dataclasses.replace(running_in_setup(), refine_unloaded=True,
+                                 adaptive_tolerance=0.01)),
+            ("running_in_setup() + refine_unloaded at factor 0.4 = the kick's cap (session "
+             "6b: linear kicks now run there; 5.14 N / 6.42 N, -21 % / -20 %: NOT the "
+             "figures)",
+             dataclasses.replace(running_in_setup(), refine_unloaded=True, step_factor=0.4)),
             ("running_in_setup(mirror=True): the y >= 0 half network (session 6 option: the "
              "symmetric orbit, cycles +40 % long: NOT the figures)",
              running_in_setup(mirror=True)),
@@ -134,15 +150,18 @@ def main() -> None:
         vnet, _, _ = setup.build_network()
         sd = np.array([setup.sliding_velocity, 0.0])
         vnet.advance(1.0, sd)
-        t0 = time.process_time()
-        w0 = time.perf_counter()
-        steps = vnet.advance(2.0, sd)
-        cpu = time.process_time() - t0
-        wall = time.perf_counter() - w0
+        runs = []
+        for _ in range(3):  # best of three consecutive 2 s windows (session 6b)
+            t0 = time.process_time()
+            w0 = time.perf_counter()
+            steps = vnet.advance(2.0, sd)
+            runs.append((time.process_time() - t0, time.perf_counter() - w0, steps))
+        cpu, wall, steps = min(runs)
         upd = (f", {vnet.newton_updates / vnet.kicks:.2f} Newton updates per kick"
                if getattr(vnet, "kicks", 0) else "")
         print(f"LuGre fingertip ({vnet.n} beams), {label}: {2.0 / cpu:.2f}x real time "
-              f"(CPU {cpu:.2f} s, wall {wall:.2f} s for 2 s), {steps / 2.0:.0f} steps/s, "
+              f"(best of 3: CPU {cpu:.2f} s, wall {wall:.2f} s for 2 s; worst "
+              f"{2.0 / max(r[0] for r in runs):.2f}x), {steps / 2.0:.0f} steps/s, "
               f"{cpu / steps * 1e6:.2f} us/step{upd} (target >= 10x); load average "
               f"{os.getloadavg()[0]:.1f}")
     if not args.with_old_schemes:

@@ -91,6 +91,15 @@ velocity; ``kick_updates=1`` makes every kick one Newton update with the rate li
 ``adaptive_tolerance`` chooses the step per step (:func:`_advance_kernel_implicit_adaptive`);
 ``edges`` with a y sign per edge carry the mirror half of :mod:`shoe_contact.core.lugre_mirror`.
 
+Session 6b (docs/shoe_contact.md "Session 6b"): ``refine_unloaded`` gives the beams at the
+load floor the slaved-bristle kick (:func:`_slaved_kicks`, numpy reference
+:func:`slaved_kicks_reference`), which admits the linear kicks up to the kick cap and with
+the controller (the cap's NaN was such a beam running away); it shifts the profile's cycles
+(-7 % transient amplitude), so it is an option. The controller with ``kick_updates=1`` and
+no ``refine_unloaded`` takes the linear kick at steps up to half the cap and the iterated
+kick above. Without mirror edges the implicit kernels run the unsigned spring loop (same
+bits, ~15 % cheaper K u).
+
 :func:`advance_reference` is the numpy formulation (vectorized, K applied as a sparse matrix);
 :func:`_advance_kernel` computes the same steps with scalar loops that numba compiles
 (``@numba.njit(cache=True, fastmath=True, error_model="numpy")``) into vectorised per-beam
