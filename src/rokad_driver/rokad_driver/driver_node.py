@@ -56,7 +56,12 @@ from rokad_driver.core.params import validate_driver
 from rokad_driver.core.protocol import RokadProtocol
 from rokad_driver.core.safety import SafetyConfig, Transition
 from rokad_driver.core.states import RokadStateId, fault_names
-from rokad_driver.threads import prepare_to_spin, python_signal_handlers, signals_blocked
+from rokad_driver.threads import (
+    collect_before_threads,
+    prepare_to_spin,
+    python_signal_handlers,
+    signals_blocked,
+)
 from slip_msgs.msg import AssistCommand, RokadState
 from slip_msgs.srv import RokadRequest
 
@@ -533,6 +538,7 @@ def main(args: list[str] | None = None) -> None:
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     python_signal_handlers()
+    collect_before_threads()
     node = RokadDriverNode()
     executor = SingleThreadedExecutor()
     executor.add_node(node)

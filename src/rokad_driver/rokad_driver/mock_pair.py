@@ -23,7 +23,11 @@ from rclpy.signals import SignalHandlerOptions
 
 from rokad_driver.driver_node import RokadDriverNode
 from rokad_driver.sim_node import RokadSimNode
-from rokad_driver.threads import prepare_to_spin, python_signal_handlers
+from rokad_driver.threads import (
+    collect_before_threads,
+    prepare_to_spin,
+    python_signal_handlers,
+)
 
 
 def make_pair(context: Context | None = None, channel: str | None = None,
@@ -55,6 +59,7 @@ def main(args: list[str] | None = None) -> None:
     """Run driver + simulated device in one process."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     python_signal_handlers()
+    collect_before_threads()
     driver, sim = make_pair(channel="rokad0")
     executor = SingleThreadedExecutor()
     executor.add_node(sim)

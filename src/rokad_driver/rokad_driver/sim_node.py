@@ -48,7 +48,12 @@ from rokad_driver.core.errors import ConfigError
 from rokad_driver.core.params import shank_foot_load, validate_sim
 from rokad_driver.core.protocol import RokadProtocol
 from rokad_driver.core.states import fault_names
-from rokad_driver.threads import prepare_to_spin, python_signal_handlers, signals_blocked
+from rokad_driver.threads import (
+    collect_before_threads,
+    prepare_to_spin,
+    python_signal_handlers,
+    signals_blocked,
+)
 
 PIPELINE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 FAULT_NAMES = tuple(f.name for f in fields(FaultInjection))
@@ -255,6 +260,7 @@ def main(args: list[str] | None = None) -> None:
     """Run the simulated device alone (socketcan/vcan; virtual needs rokad_mock)."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     python_signal_handlers()
+    collect_before_threads()
     node = RokadSimNode()
     executor = SingleThreadedExecutor()
     executor.add_node(node)

@@ -49,17 +49,26 @@ def python_signal_handlers() -> None:
 SWITCH_INTERVAL_S = 1e-3
 
 
+def collect_before_threads() -> None:
+    """One full garbage-collection pass, at the start of main(), before any node thread runs.
+
+    The pass walks the whole start-up heap (50-110 ms, GIL held): run while the command loop,
+    the CAN Notifier or the device's firmware loop run, it starves them (a stale status faults
+    the link). :func:`prepare_to_spin` then freezes what is left without another pass.
+    """
+    gc.collect()
+
+
 def prepare_to_spin() -> None:
     """Right before a ROKAD process spins: freeze the start-up heap, a 1 ms GIL interval.
 
     The command loop, the CAN Notifier and the executor share one GIL, so a busy thread
     could hold it for Python's default 5 ms, a whole command period. A full garbage
-    collection pass walks every container object of the process; frozen (``gc.freeze``)
-    the start-up heap (rclpy, numpy, cantools' database, the node) is no longer walked,
-    which measured in a node process took a full pass from 100-138 ms to 0.6-3.6 ms
-    (docs/architecture.md, "The garbage collector"). Objects made later are collected as
-    usual. slip_pipeline's process groups do the same (slip_bringup.core.realtime).
+    collection pass walks every container object of the process; frozen (``gc.freeze``,
+    which makes no pass) the start-up heap (rclpy, numpy, cantools' database, the node) is
+    no longer walked, which measured in a node process took a full pass from 100-138 ms to
+    0.6-3.6 ms (docs/architecture.md, "The garbage collector"). Objects made later are
+    collected as usual. slip_pipeline's process groups do the same (slip_bringup.core.realtime).
     """
-    gc.collect()
     gc.freeze()
     sys.setswitchinterval(SWITCH_INTERVAL_S)

@@ -240,6 +240,9 @@ def run_node(
     rclpy.init(args=args)
     node = None
     try:
+        from slip_bringup.core.realtime import collect_before_threads
+
+        collect_before_threads()  # the one full GC pass, before the node starts threads
         node = factory()
         executor = make_executor()
         executor.add_node(node)

@@ -279,7 +279,7 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
     from rclpy.task import Future
     from rosgraph_msgs.msg import Clock as ClockMsg
 
-    from slip_bringup.core.realtime import freeze_startup_heap, set_fifo
+    from slip_bringup.core.realtime import collect_before_threads, freeze_startup_heap, set_fifo
     from slip_bringup.node_utils import make_executor, profiled
     from slip_bringup.slip_pipeline import create_nodes
 
@@ -307,6 +307,7 @@ def replay(graph: Graph, overrides: dict[str, Path], bag: Path, out: Path | None
     bus.timing = bool(os.environ.get(TIMING_ENV))
     executor: Any = None
     try:
+        collect_before_threads()  # the one full GC pass, before the nodes start threads
         nodes = create_nodes(graph, overrides)
         wanted = {s.topic_name for n in nodes for s in n.subscriptions}
         topics: dict[str, type] = {}

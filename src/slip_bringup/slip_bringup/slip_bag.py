@@ -75,7 +75,7 @@ from slip_bringup.core.playback import (
     wanted_subscribers,
 )
 from slip_bringup.core.qos import QosProfile
-from slip_bringup.core.realtime import freeze_startup_heap
+from slip_bringup.core.realtime import collect_before_threads, freeze_startup_heap
 from slip_bringup.core.stop_flag import StopFlag
 
 PLAY_DEPTH = 1000
@@ -330,6 +330,7 @@ def cmd_record(args: argparse.Namespace, ros_args: list[str]) -> int:
 
     from slip_bringup.node_utils import make_executor
 
+    collect_before_threads()  # the one full GC pass, before any thread starts
     context = _init_rclpy(ros_args)
     writer = BagWriter(out)
     node = None
@@ -614,6 +615,7 @@ def cmd_play(args: argparse.Namespace, ros_args: list[str]) -> int:
 
     _fast_heartbeats(0.02)
     t_init = time.monotonic()
+    collect_before_threads()  # the one full GC pass, before any thread starts
     context = _init_rclpy(ros_args)
     node = Node("slip_bag", context=context)
     qos = _play_qos(args)

@@ -332,6 +332,7 @@ def launch_single_process(graph: Graph, overrides: dict[str, Path],
         executor = make_executor()
     nodes: list[Any] = []
     try:
+        realtime.collect_before_threads()  # the one full GC pass, before the nodes' threads
         nodes.extend(create_nodes(graph, overrides))
         composed = ""
         if intra_process and len(nodes) > 1:

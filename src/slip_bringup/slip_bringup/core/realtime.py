@@ -20,8 +20,10 @@ The heap a node process builds at start-up (rclpy, numpy, scipy, numba and its L
 objects, the nodes: ~100 000 container objects) is moved out of the cyclic garbage
 collector's reach right before the process spins (:func:`freeze_startup_heap`): otherwise
 each full (generation 2) collection walks all of it, a 50-110 ms stop of every thread of
-the process, several times a minute at 1 kHz (measured in ``slip_pipeline replay``: 4 full
-passes of up to 113 ms in 5 s). Objects made later are collected as usual.
+the process, several times a minute at 1 kHz (measured in ``slip_pipeline replay``: a full
+pass of 100-138 ms every ~11 s). Objects made later are collected as usual. The one full
+pass that precedes the freeze runs before the nodes start their threads
+(:func:`collect_before_threads`).
 
 No rclpy here: Linux system calls and the interpreter's own controls only.
 """
@@ -134,18 +136,32 @@ def apply_from_env(environ: Mapping[str, str] | None = None,
     return "; ".join(problems) or None
 
 
+def collect_before_threads() -> None:
+    """A full GC pass now, while the process has no Python threads yet (start of a main()).
+
+    It walks the whole start-up heap (50-110 ms with the imports done) and holds the GIL
+    meanwhile, so it must come before the nodes start their threads (a device simulation's
+    firmware loop, the driver's command loop, CAN notifiers): run later it starves them and
+    a ROKAD process faults on a stale status. What it frees is not frozen by
+    :func:`freeze_startup_heap` later.
+    """
+    if os.environ.get(GC_FREEZE_ENV, "1") != "0":
+        gc.collect()
+
+
 def freeze_startup_heap() -> int:
-    """Collect once, then exempt every object alive now from later GC passes (gc.freeze).
+    """Exempt every object alive now from later GC passes (gc.freeze), without a pass.
 
     Called right before a process spins, after its nodes exist. What the start-up built
     stays alive for the whole run anyway, so scanning it is pure cost: a full pass over it
-    stops the process for 50-110 ms (module docstring). Returns the number of objects
-    frozen (0 when :data:`GC_FREEZE_ENV` is ``0``: for A/B measurements). Idempotent: a
-    second call freezes what was made in between.
+    stops the process for 50-110 ms (module docstring). No collection here: the nodes'
+    threads already run (:func:`collect_before_threads` comes first); the little garbage
+    made since stays frozen. Returns the number of objects frozen (0 when
+    :data:`GC_FREEZE_ENV` is ``0``: for A/B measurements). A second call freezes what was
+    made in between.
     """
     if os.environ.get(GC_FREEZE_ENV, "1") == "0":
         return 0
-    gc.collect()
     gc.freeze()
     return gc.get_freeze_count()
 
