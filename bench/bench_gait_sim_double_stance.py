@@ -157,7 +157,8 @@ def main() -> None:
     skip = set(filter(None, a.skip.split(",")))
     print("GaitParams overrides:", " ".join(f"{k}={v:g}" for k, v in gait.items()) or "none")
     t0, c0 = time.perf_counter(), time.process_time()
-    walks = [(v, gait, "default", a.duration) for v in (1.0, 1.2, 1.5, 1.7)]
+    walks: list[tuple[Any, ...]] = [(v, gait, "default", a.duration)
+                                    for v in (1.0, 1.2, 1.5, 1.7)]
     if "subjects" not in skip:
         fits = {"fitted": (True,), "shared": (False,), "both": (False, True)}[a.shoe]
         walks += [(v, gait, s, 8.0, f) for f in fits for s in SUBJECTS

@@ -77,7 +77,9 @@ def normal_walk(speed: float, duration: float,
     # RCOF by gait phase (Perry & Burnfield 2010): single support = opposite toe-off to
     # opposite heel strike; mid-stance = opposite toe-off to 30 % of the cycle (the COM over
     # the forefoot), terminal stance = 30 % of the cycle to the opposite heel strike
-    rcof_ss, rcof_ms, rcof_ts = [], [], []
+    rcof_ss: list[float] = []
+    rcof_ms: list[float] = []
+    rcof_ts: list[float] = []
     for a, b in strides:
         off = [x for x in to if a < x < b]
         if not off:

@@ -157,8 +157,9 @@ def main() -> None:
             steps = vnet.advance(2.0, sd)
             runs.append((time.process_time() - t0, time.perf_counter() - w0, steps))
         cpu, wall, steps = min(runs)
-        upd = (f", {vnet.newton_updates / vnet.kicks:.2f} Newton updates per kick"
-               if getattr(vnet, "kicks", 0) else "")
+        kicks = int(getattr(vnet, "kicks", 0))
+        upd = (f", {getattr(vnet, 'newton_updates', 0) / kicks:.2f} Newton updates per kick"
+               if kicks else "")
         print(f"LuGre fingertip ({vnet.n} beams), {label}: {2.0 / cpu:.2f}x real time "
               f"(best of 3: CPU {cpu:.2f} s, wall {wall:.2f} s for 2 s; worst "
               f"{2.0 / max(r[0] for r in runs):.2f}x), {steps / 2.0:.0f} steps/s, "
