@@ -142,10 +142,16 @@ def rokad_side(mode: str, graph: Path, out: Path) -> None:
     from rclpy.executors import ExternalShutdownException
     from rokad_driver.core.protocol import ID_HOST_COMMAND
     from rokad_driver.mock_pair import make_pair
-    from slip_bringup.core.realtime import RT_SWITCH_INTERVAL_S, apply_from_env
+    from slip_bringup.core.realtime import (
+        RT_SWITCH_INTERVAL_S,
+        apply_from_env,
+        collect_before_threads,
+        freeze_startup_heap,
+    )
     from slip_bringup.intra_process import IntraProcessBus
     from slip_bringup.node_utils import make_executor
 
+    collect_before_threads()  # as every node process: the one full GC pass, before threads
     ctx = Context()
     rclpy.init(context=ctx, domain_id=DOMAIN)
     chan = f"e2e_{os.getpid()}"
@@ -190,8 +196,9 @@ def rokad_side(mode: str, graph: Path, out: Path) -> None:
         with contextlib.suppress(ExternalShutdownException):
             ex.spin()
 
-    # as a node process of the graph does (node_utils.apply_realtime): a 1 ms GIL interval,
-    # SCHED_FIFO for every thread made so far if asked (the spinner inherits it)
+    # as a node process of the graph does (node_utils.apply_realtime): the heap frozen, a 1 ms
+    # GIL interval, SCHED_FIFO for every thread made so far if asked (the spinner inherits it)
+    freeze_startup_heap()  # and its start-up heap out of the GC, as node_utils.apply_realtime
     failed = apply_from_env(default_interval=RT_SWITCH_INTERVAL_S)
     if failed:
         print(f"rokad side: {failed}", file=sys.stderr, flush=True)
