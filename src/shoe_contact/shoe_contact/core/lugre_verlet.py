@@ -594,6 +594,55 @@ def _spring_forces(u: FloatArray, s_x: float, s_y: float, k_b: float, ei: IntArr
         _spring_force(u, s_x, s_y, k_b, ei, ej, ec, rd, out)
 
 
+@_njit_inline
+def _running_in_mu(wrun: FloatArray, mu_s: float, mu_c: float, mu_s0: float, mu_c0: float,
+                   muc: FloatArray, dmu: FloatArray) -> None:
+    """(running-in) μ_C(d) and μ_S(d) - μ_C(d) of every beam into ``muc``, ``dmu``.
+
+    Frozen over the step at the start-of-step distance, weight ``wrun`` = e^{-d/d_c}
+    (constant friction: μ_S0 = μ_S and μ_C0 = μ_C).
+    """
+    for b in range(wrun.shape[0]):
+        w = wrun[b]
+        mc = mu_c - (mu_c - mu_c0) * w
+        muc[b] = mc
+        dmu[b] = (mu_s - (mu_s - mu_s0) * w) - mc
+
+
+@_njit_inline
+def _implicit_drift(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
+                    s_dot: FloatArray, h: float, hdc: float, rho: FloatArray,
+                    cst: FloatArray, dist: FloatArray, wrun: FloatArray, k_b: float,
+                    ei: IntArray, ej: IntArray, ec: FloatArray, es: FloatArray,
+                    rd: FloatArray, fs: FloatArray, signed: bool) -> None:
+    """The drift of the implicit kernels, in place, and the spring force at its end.
+
+    Slid distance d += h ρ and the running-in weight times e^{-h ρ / d_c} (3-term series),
+    u' = u + h v*, z' exact for the kick's rate c(|v*|) frozen, s' = s + h ṡ, then F_s(u').
+    """
+    n = rho.shape[0]
+    for b in range(n):
+        sp_ = rho[b]
+        dist[b] += h * sp_
+        x = hdc * sp_
+        wrun[b] *= 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0)))
+    for b in range(n):
+        c = cst[b]
+        vx = v[0, b]
+        vy = v[1, b]
+        ch = c * h
+        a = _exp_neg(ch)
+        phi = h * (1.0 - 0.5 * ch + ch * ch * (1.0 / 6.0)) if ch < 1e-3 else (
+            (1.0 - a) / max(c, 1e-300))
+        u[0, b] += h * vx
+        u[1, b] += h * vy
+        z[0, b] = a * z[0, b] + phi * vx
+        z[1, b] = a * z[1, b] + phi * vy
+    s[0] += h * s_dot[0]
+    s[1] += h * s_dot[1]
+    _spring_forces(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs, signed)
+
+
 @_njit
 def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: FloatArray,
                              s_dot: FloatArray, h: float, steps: int, ei: IntArray,
@@ -657,12 +706,7 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
             signed = True
     _spring_forces(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs, signed)
     for _ in range(steps):
-        for b in range(n):
-            # (running-in) μ_S(d), μ_C(d) frozen over the step at the start-of-step distance
-            w = wrun[b]
-            mc = mu_c - (mu_c - mu_c0) * w
-            muc[b] = mc
-            dmu[b] = (mu_s - (mu_s - mu_s0) * w) - mc
+        _running_in_mu(wrun, mu_s, mu_c, mu_s0, mu_c0, muc, dmu)
         for b in range(n):
             bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
             bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
@@ -691,26 +735,8 @@ def _advance_kernel_implicit(u: FloatArray, v: FloatArray, z: FloatArray, s: Flo
             v[1, b] = vy
             pv[0, b] = vx
             pv[1, b] = vy
-        for b in range(n):
-            sp_ = rho[b]
-            dist[b] += h * sp_
-            x = hdc * sp_
-            wrun[b] *= 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0)))
-        for b in range(n):
-            c = cst[b]
-            vx = v[0, b]
-            vy = v[1, b]
-            ch = c * h
-            a = _exp_neg(ch)
-            phi = h * (1.0 - 0.5 * ch + ch * ch * (1.0 / 6.0)) if ch < 1e-3 else (
-                (1.0 - a) / max(c, 1e-300))
-            u[0, b] += h * vx
-            u[1, b] += h * vy
-            z[0, b] = a * z[0, b] + phi * vx
-            z[1, b] = a * z[1, b] + phi * vy
-        s[0] += h * s_dot[0]
-        s[1] += h * s_dot[1]
-        _spring_forces(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs, signed)
+        _implicit_drift(u, v, z, s, s_dot, h, hdc, rho, cst, dist, wrun, k_b, ei, ej, ec, es,
+                        rd, fs, signed)
         for b in range(n):
             bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
             bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
@@ -803,11 +829,7 @@ def _advance_kernel_implicit_adaptive(u: FloatArray, v: FloatArray, z: FloatArra
         inv_a_bound = 1.0 / max(a_m - beta * max(mu_s / mu_c, mu_s0 / mu_c0), 1e-3 * a_m)
         hdc = h * inv_dc
         ratio = h / h_prev
-        for b in range(n):
-            w = wrun[b]
-            mc = mu_c - (mu_c - mu_c0) * w
-            muc[b] = mc
-            dmu[b] = (mu_s - (mu_s - mu_s0) * w) - mc
+        _running_in_mu(wrun, mu_s, mu_c, mu_s0, mu_c0, muc, dmu)
         for b in range(n):
             bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
             bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
@@ -841,26 +863,8 @@ def _advance_kernel_implicit_adaptive(u: FloatArray, v: FloatArray, z: FloatArra
             v[1, b] = vy
             pv[0, b] = vx
             pv[1, b] = vy
-        for b in range(n):
-            sp_ = rho[b]
-            dist[b] += h * sp_
-            x = hdc * sp_
-            wrun[b] *= 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0)))
-        for b in range(n):
-            c = cst[b]
-            vx = v[0, b]
-            vy = v[1, b]
-            ch = c * h
-            a = _exp_neg(ch)
-            phi = h * (1.0 - 0.5 * ch + ch * ch * (1.0 / 6.0)) if ch < 1e-3 else (
-                (1.0 - a) / max(c, 1e-300))
-            u[0, b] += h * vx
-            u[1, b] += h * vy
-            z[0, b] = a * z[0, b] + phi * vx
-            z[1, b] = a * z[1, b] + phi * vy
-        s[0] += h * s_dot[0]
-        s[1] += h * s_dot[1]
-        _spring_forces(u, s[0], s[1], k_b, ei, ej, ec, es, rd, fs, signed)
+        _implicit_drift(u, v, z, s, s_dot, h, hdc, rho, cst, dist, wrun, k_b, ei, ej, ec, es,
+                        rd, fs, signed)
         for b in range(n):
             bv[0, b] = m * v[0, b] + hh * (fs[0, b] - s0 * z[0, b])
             bv[1, b] = m * v[1, b] + hh * (fs[1, b] - s0 * z[1, b])
