@@ -107,6 +107,7 @@ def main() -> None:
     from shoe_contact.core.lugre_verlet import warm_up
 
     warm_up()
+    s6 = running_in_setup(slaved_unloaded=False)  # the session-6 figures' setting
     for label, setup in (
             ("verlet scheme (lugre_verlet, compiled, h = 0.75 * 2 / omega_max; converged)",
              FingertipSetup()),
@@ -118,29 +119,33 @@ def main() -> None:
             ("running_in_setup(explicit_damping=True): the session-5 profile, explicit-"
              "damping kicks at their converged step (factor 0.047, sigma1 557 N s/m)",
              running_in_setup(explicit_damping=True)),
-            ("running_in_setup(): linearly implicit friction kicks (one Newton update each) "
-             "at factor 0.19, the figures' setting (session 6)", running_in_setup()),
+            ("running_in_setup(): the figures' setting (session 7): linearly implicit kicks, "
+             "slaved-bristle kicks on the unloaded beams, factor 0.38, (lambda0, d_c, E) "
+             "re-identified for that integrator", running_in_setup()),
+            ("running_in_setup(slaved_unloaded=False): linearly implicit friction kicks (one "
+             "Newton update each) at factor 0.19, session-5 constants (the session-6 figures' "
+             "setting)", running_in_setup(slaved_unloaded=False)),
             ("running_in_setup(linear_kicks=False): the kicks iterated to the Newton stop "
              "test (session 5b scheme, session-6 kernel)", running_in_setup(linear_kicks=False)),
             ("running_in_setup(linear_kicks=False) + step-size controller eta 0.008, step "
              "factors 0.095-0.6 (session 6 option; cliff at eta 0.012)",
              dataclasses.replace(running_in_setup(linear_kicks=False), adaptive_tolerance=0.008)),
-            ("running_in_setup() + slaved-bristle unloaded beams (refine_unloaded, session "
+            ("session-6 setting + slaved-bristle unloaded beams (refine_unloaded, session "
              "6b option): the fixed step 0.19 (5.24 N / 6.74 N, -19 % / -16 %)",
-             dataclasses.replace(running_in_setup(), refine_unloaded=True)),
-            ("running_in_setup() + refine_unloaded + step-size controller eta 0.006, step "
+             dataclasses.replace(s6, refine_unloaded=True)),
+            ("session-6 setting + refine_unloaded + step-size controller eta 0.006, step "
              "factors 0.095-0.6 (session 6b option: every kick linear; transient 5.97 N at "
              "eta 0.006 but 5.22-5.33 N at 0.0059 / 0.0061: NOT the figures)",
-             dataclasses.replace(running_in_setup(), refine_unloaded=True,
+             dataclasses.replace(s6, refine_unloaded=True,
                                  adaptive_tolerance=0.006)),
-            ("running_in_setup() + refine_unloaded + controller eta 0.01 (session 6b: "
+            ("session-6 setting + refine_unloaded + controller eta 0.01 (session 6b: "
              "transient 5.51 N, -15 %: NOT the figures)",
-             dataclasses.replace(running_in_setup(), refine_unloaded=True,
+             dataclasses.replace(s6, refine_unloaded=True,
                                  adaptive_tolerance=0.01)),
-            ("running_in_setup() + refine_unloaded at factor 0.4 = the kick's cap (session "
+            ("session-6 setting + refine_unloaded at factor 0.4 = the kick's cap (session "
              "6b: linear kicks now run there; 5.14 N / 6.42 N, -21 % / -20 %: NOT the "
              "figures)",
-             dataclasses.replace(running_in_setup(), refine_unloaded=True, step_factor=0.4)),
+             dataclasses.replace(s6, refine_unloaded=True, step_factor=0.4)),
             ("running_in_setup(mirror=True): the y >= 0 half network (session 6 option: the "
              "symmetric orbit, cycles +40 % long: NOT the figures)",
              running_in_setup(mirror=True)),

@@ -16,7 +16,16 @@ amplitude and T the mean period of the window (span of its peaks / cycles: the m
 periods read on 10 ms samples moves in 5 ms steps), 20 s runs at step factor 0.047 (the
 converged step of session 4), 2 ms samples averaged to the experiment's 100 Hz.
 
-    python bench/bench_shoe_contact_running_in.py              # checks of the profile (~1 min CPU)
+Session 7: ``--identify`` and ``--check`` run with exactly the integrator of the profile (or
+of the flags given: ``--session6``, ``--explicit-damping``, ``--kick-updates``, ...) at the
+``--step-factor`` given; the profile's (λ0, d_c, E) were identified so for its integrator
+(slaved unloaded beams + linear kicks, factor 0.38):
+
+    python bench/bench_shoe_contact_running_in.py --identify --fit-e --step-factor 0.38 \
+        --start 0.616 5.74e-3 4.55e5
+
+    python bench/bench_shoe_contact_running_in.py              # checks of the profile (~3 s CPU)
+    python bench/bench_shoe_contact_running_in.py --session6   # the session-6 setting
     python bench/bench_shoe_contact_running_in.py --identify   # λ0, d_c (Nelder-Mead)
     python bench/bench_shoe_contact_running_in.py --identify --fit-e   # λ0, d_c and E
     python bench/bench_shoe_contact_running_in.py --steps      # step-factor convergence
@@ -94,16 +103,22 @@ def objective(tr: Window | None, ss: Window | None) -> float:
 
 
 def candidate(ratio: float, distance: float, youngs_modulus: float,
-              step_factor: float, implicit_friction: bool = False) -> FingertipSetup:
+              step_factor: float, implicit_friction: bool = False,
+              integrator: FingertipSetup | None = None) -> FingertipSetup:
     """The specimen-σ1 network with proportional running-in (λ0, d_c) at E.
 
     ``implicit_friction``: the locally implicit friction kicks (session 5b); False: the
-    explicit-damping kicks the session-5 identification used.
+    explicit-damping kicks the session-5 identification used. ``integrator`` (session 7):
+    take every integrator setting (kicks, Newton updates, slaved unloaded beams, mirror,
+    controller) from this setup, so that the identification runs with exactly the integrator
+    its parameters are used with; only E, σ1, the step factor and the running-in are set.
     """
-    base = FingertipSetup()
+    base = FingertipSetup() if integrator is None else integrator
+    if integrator is None:
+        base = dataclasses.replace(base, implicit_friction=implicit_friction)
     return dataclasses.replace(
         base, youngs_modulus=youngs_modulus, sigma1_total=SIGMA1_SPECIMEN,
-        step_factor=step_factor, implicit_friction=implicit_friction,
+        step_factor=step_factor,
         running_in=RunningIn(ratio * base.mu_s, ratio * base.mu_c, distance))
 
 
@@ -199,8 +214,18 @@ def checks(setup: FingertipSetup, duration: float) -> None:
 
 def identify(duration: float, step_factor: float, fit_e: bool, maxfev: int,
              start: tuple[float, float, float],
-             implicit_friction: bool = False) -> tuple[float, float, float]:
-    """Nelder-Mead in (logit λ0, log d_c[, log E]) on both figures; returns (λ0, d_c, E)."""
+             implicit_friction: bool = False,
+             integrator: FingertipSetup | None = None,
+             ensemble: tuple[float, ...] = (0.0,)) -> tuple[float, float, float]:
+    """Nelder-Mead in (logit λ0, log d_c[, log E]) on both figures; returns (λ0, d_c, E).
+
+    ``ensemble`` (session 7): relative step-factor offsets; J is the mean of the objective
+    over the runs at step_factor (1 + offset). The cycles of one run depend on which
+    symmetry-broken state it lands in (docs "Session 6"), so a change of 1e-6 in a parameter
+    moves the transient amplitude by up to ±9 %; a few runs at nearby steps sample those
+    states and the mean J is the same objective with that lottery averaged out. (0.0,): the
+    session-5 single run.
+    """
     t0 = time.process_time()
     cache: dict[tuple[float, ...], float] = {}
 
@@ -212,12 +237,17 @@ def identify(duration: float, step_factor: float, fit_e: bool, maxfev: int,
         key = tuple(round(float(v), 4) for v in x)
         if key not in cache:
             lam, dc, e = unpack(x)
-            _, tr, ss = evaluate(candidate(lam, dc, e, step_factor, implicit_friction),
-                                 duration)
-            cache[key] = objective(tr, ss)
-            print(f"    lambda0 {lam:.3f}  d_c {1e3 * dc:6.2f} mm  E {e:9.3g} Pa  TR "
-                  f"{_fmt(tr, SEED_TR)[:15]}  SS {_fmt(ss, SEED_SS)[:15]}  J {cache[key]:.4f}",
-                  flush=True)
+            js = []
+            for off in ensemble:
+                _, tr, ss = evaluate(candidate(lam, dc, e, step_factor * (1.0 + off),
+                                               implicit_friction, integrator), duration)
+                js.append(objective(tr, ss))
+                print(f"    lambda0 {lam:.4f}  d_c {1e3 * dc:6.3f} mm  E {e:10.4g} Pa  step "
+                      f"{step_factor * (1.0 + off):.4f}  TR {_fmt(tr, SEED_TR)[:15]}  SS "
+                      f"{_fmt(ss, SEED_SS)[:15]}  J {js[-1]:.4f}", flush=True)
+            cache[key] = float(np.mean(js))
+            if len(ensemble) > 1:
+                print(f"      mean J {cache[key]:.4f}", flush=True)
         return cache[key]
 
     x0 = [math.log(start[0] / (1.0 - start[0])), math.log10(start[1])]
@@ -239,13 +269,16 @@ def identify(duration: float, step_factor: float, fit_e: bool, maxfev: int,
           f"d_c = {1e3 * dc:.2f} mm, E = {e:.3g} Pa, J = {res.fun:.4f} ({len(cache)} runs, "
           f"{time.process_time() - t0:.0f} s CPU, user+sys {ru.ru_utime + ru.ru_stime:.0f} s, "
           f"load {os.getloadavg()[0]:.2f})")
+    print(f"  to full precision: lambda0 {lam:.6f}, d_c {dc:.6e} m, E {e:.6e} Pa")
     return lam, dc, e
 
 
 def step_convergence(setup: FingertipSetup, duration: float) -> None:
     """The profile's two windows at several step factors (of its scheme)."""
-    if setup.kick_updates == 1:  # the linearly implicit kicks: steps up to half the cap
-        factors: tuple[float, ...] = (0.19, 0.15, 0.094, 0.047)
+    if setup.kick_updates == 1 and setup.refine_unloaded:  # session 7: up to the cap
+        factors: tuple[float, ...] = (0.399, 0.38, 0.361, 0.3, 0.19, 0.094)
+    elif setup.kick_updates == 1:  # the linearly implicit kicks: steps up to half the cap
+        factors = (0.19, 0.15, 0.094, 0.047)
     elif setup.implicit_friction:
         factors = (0.4, 0.28, 0.19, 0.094, 0.047)
     else:
@@ -262,7 +295,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--step-factor", type=float, default=None,
-                    help="default: the profile's (0.19; 0.047 with --explicit-damping)")
+                    help="default: the profile's (0.38; 0.19 with --session6; 0.047 with "
+                         "--explicit-damping)")
+    ap.add_argument("--session6", action="store_true",
+                    help="the session-6 figures' setting: linear kicks with the exact kick on "
+                         "the unloaded beams at factor 0.19 and the session-5 constants "
+                         "(running_in_setup(slaved_unloaded=False))")
     ap.add_argument("--explicit-damping", action="store_true",
                     help="the session-5 explicit-damping kicks (default: the locally implicit "
                          "friction kicks of session 5b)")
@@ -271,6 +309,9 @@ def main() -> None:
     ap.add_argument("--fit-e", action="store_true", help="with --identify: fit E as well")
     ap.add_argument("--start", type=float, nargs=3, metavar=("L0", "DC", "E"),
                     default=(0.6, 4e-3, E_SESSION4))
+    ap.add_argument("--ensemble", type=float, nargs="+", default=[0.0], metavar="OFFSET",
+                    help="with --identify: J averaged over runs at step factor (1 + OFFSET) "
+                         "(session 7: 0 -0.013 0.013, the symmetry-broken-state lottery)")
     ap.add_argument("--steps", action="store_true", help="step-factor convergence")
     ap.add_argument("--check", type=float, nargs="+", metavar="L0 DC [E]", default=None)
     ap.add_argument("--mirror", action="store_true",
@@ -284,25 +325,18 @@ def main() -> None:
                     help="Newton updates per implicit kick at most (1: linearly implicit)")
     ap.add_argument("--slaved-unloaded", action="store_true",
                     help="with linear kicks: the near-unloaded beams' kicks with the bristle "
-                         "slaved (refine_unloaded, session 6b; admits the controller)")
+                         "slaved (refine_unloaded, session 6b; admits the controller); the "
+                         "profile's default since session 7, so it only changes --session6")
     ap.add_argument("--no-running-in", action="store_true",
                     help="the checks of the profile's network without running-in")
     args = ap.parse_args()
-    prof = running_in_setup(explicit_damping=args.explicit_damping)
+    prof = running_in_setup(explicit_damping=args.explicit_damping,
+                            slaved_unloaded=not args.session6)
     implicit = not args.explicit_damping
     sf = prof.step_factor if args.step_factor is None else args.step_factor
     print(f"fingertip running-in (seed TR {SEED_TR[0]} N / {SEED_TR[1]} s in "
           f"{TR_WINDOW[0]:g}-{TR_WINDOW[1]:g} s, SS {SEED_SS[0]} N / {SEED_SS[1]} s in "
           f"{SS_WINDOW[0]:g}-{SS_WINDOW[1]:g} s); load {os.getloadavg()[0]:.2f}")
-    if args.identify:
-        lam, dc, e = identify(args.duration, sf, args.fit_e, args.maxfev,
-                              (args.start[0], args.start[1], args.start[2]), implicit)
-        checks(candidate(lam, dc, e, sf, implicit), args.duration)
-        return
-    if args.check is not None:
-        e = args.check[2] if len(args.check) > 2 else E_SESSION4
-        checks(candidate(args.check[0], args.check[1], e, sf, implicit), args.duration)
-        return
     prof = dataclasses.replace(prof, step_factor=sf, mirror=args.mirror,
                                adaptive_tolerance=args.adaptive_tolerance)
     if args.kick_updates is not None:
@@ -312,6 +346,18 @@ def main() -> None:
     if args.adaptive_range is not None:
         prof = dataclasses.replace(prof, adaptive_step_range=(args.adaptive_range[0],
                                                               args.adaptive_range[1]))
+    # --identify / --check run with exactly the integrator of the other flags (session 7):
+    # the profile's kicks, Newton updates, slaved unloaded beams, at the step factor given.
+    if args.identify:
+        lam, dc, e = identify(args.duration, sf, args.fit_e, args.maxfev,
+                              (args.start[0], args.start[1], args.start[2]), implicit, prof,
+                              tuple(args.ensemble))
+        checks(candidate(lam, dc, e, sf, implicit, prof), args.duration)
+        return
+    if args.check is not None:
+        e = args.check[2] if len(args.check) > 2 else E_SESSION4
+        checks(candidate(args.check[0], args.check[1], e, sf, implicit, prof), args.duration)
+        return
     if args.steps:
         step_convergence(prof, args.duration)
         return

@@ -26,7 +26,7 @@ def _iterated_run() -> FingertipRun:
 
 def _network(adaptive: float | None, step_factor: float = 0.19,
              step_range: tuple[float, float] = (0.095, 0.6)) -> VerletLugreNetwork:
-    setup = running_in_setup()
+    setup = running_in_setup(slaved_unloaded=False)
     net, _, _ = setup.build()
     return VerletLugreNetwork(net.K, net.p, net.f_z, step_factor=step_factor,
                               running_in=setup.running_in, implicit_friction=True,
@@ -88,7 +88,7 @@ def test_linear_kicks_against_the_converged_reference() -> None:
     # Newton step, O(predictor error^2). Measured against the bisection reference: slow drag
     # (the profile's 0.88 mm/s, 0.1 s) 7e-12; fast drag (30 mm/s, 10 ms) u 2e-9, v 2e-7.
     # Here 10 ms and 5 ms (the numpy reference bisects every kick: ~1 s per 1000 steps)
-    setup = running_in_setup()
+    setup = running_in_setup(slaved_unloaded=False)
     net, _, _ = setup.build()
     for sd, dur, tol_u, tol_v in ((np.array([8.8e-4, 0.0]), 0.005, 1e-9, 1e-9),
                                   (np.array([0.03, 0.01]), 0.0025, 1e-6, 1e-4)):
@@ -109,7 +109,8 @@ def test_linear_kicks_keep_the_cycle() -> None:
     # the profile's default (linearly implicit kicks) against the iterated kicks, 1-3 s
     # (measured on 20 s runs: 4-6 s 5.74 vs 5.62 N, 15-20 s 6.87 vs 6.95 N)
     it = _iterated_run()
-    lin = run_fingertip(running_in_setup(), 3.0, sample=0.01, profile_every=1.0)
+    lin = run_fingertip(running_in_setup(slaved_unloaded=False), 3.0, sample=0.01,
+                        profile_every=1.0)
     a_i, t_i, k_i = _window(it.t, it.friction, 1.0, 3.0)
     a_l, t_l, k_l = _window(lin.t, lin.friction, 1.0, 3.0)
     assert lin.steps == it.steps
@@ -119,7 +120,7 @@ def test_linear_kicks_keep_the_cycle() -> None:
 
 
 def test_bad_adaptive_settings() -> None:
-    setup = running_in_setup()
+    setup = running_in_setup(slaved_unloaded=False)
     net, _, _ = setup.build()
     with pytest.raises(ModelParameterError, match="implicit_friction"):
         VerletLugreNetwork(net.K, net.p, net.f_z, adaptive_tolerance=0.01)

@@ -26,7 +26,7 @@ from test_contact_running_in import _window  # the cycle read-out of the profile
 
 def _profile_network(running_in: bool, step_factor: float,
                      compiled: bool = True) -> VerletLugreNetwork:
-    setup = running_in_setup()
+    setup = running_in_setup(slaved_unloaded=False)
     net, _, _ = setup.build()
     return VerletLugreNetwork(net.K, net.p, net.f_z, step_factor=step_factor,
                               running_in=setup.running_in if running_in else None,
@@ -67,7 +67,7 @@ def test_fast_drag_kernel_equals_reference_and_tips_slide() -> None:
 def test_step_chooser_drops_the_damping_cap() -> None:
     # explicit kicks: h <= m / (σ1 + σ2); implicit: h = factor * 2 / ω_max up to half the
     # single-root bound, m / (σ1 (κ_max - 1) - σ2)
-    setup = running_in_setup()
+    setup = running_in_setup(slaved_unloaded=False)
     net, _, _ = setup.build()
     p = net.p
     omega = np.sqrt((p.k_b + p.sigma0 + max_spring_eigenvalue(net.K)) / p.mass)
@@ -140,5 +140,5 @@ def test_bad_implicit_settings() -> None:
         VerletLugreNetwork(net.K, dataclasses.replace(net.p, alpha=1.5), net.f_z,
                            implicit_friction=True)
     with pytest.raises(ModelParameterError):
-        dataclasses.replace(running_in_setup(), scheme="exponential",
+        dataclasses.replace(running_in_setup(slaved_unloaded=False), scheme="exponential",
                             running_in=None).build_network()

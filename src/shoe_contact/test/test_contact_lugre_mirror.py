@@ -21,7 +21,7 @@ from shoe_contact.core.lugre_verlet import _spring_force_signed
 
 
 def _patch() -> tuple[sp.csr_matrix, np.ndarray, np.ndarray, np.ndarray]:
-    net, x, y = running_in_setup().build()
+    net, x, y = running_in_setup(slaved_unloaded=False).build()
     return sp.csr_matrix(net.K), net.f_z, x, y
 
 
@@ -60,7 +60,7 @@ def test_half_forces_equal_full_forces_of_a_symmetric_state(seed: int) -> None:
 def test_half_network_equals_full_network_before_the_symmetry_breaks() -> None:
     # 0.1 s of drag (outer ring already slipping): the full network stays symmetric to
     # round-off until ~0.12 s, then a symmetry-breaking instability amplifies it (docs)
-    full_setup = running_in_setup()
+    full_setup = running_in_setup(slaved_unloaded=False)
     full, _, _ = full_setup.build_network()
     half, _, _ = dataclasses.replace(full_setup, mirror=True).build_network()
     assert isinstance(half, MirroredLugreNetwork)
@@ -81,8 +81,8 @@ def test_half_network_equals_full_network_before_the_symmetry_breaks() -> None:
 
 def test_half_kernel_equals_half_reference_on_a_fast_drag() -> None:
     k, f_z, x, y = _patch()
-    p = running_in_setup().build()[0].p
-    ri = running_in_setup().running_in
+    p = running_in_setup(slaved_unloaded=False).build()[0].p
+    ri = running_in_setup(slaved_unloaded=False).running_in
     a = MirroredLugreNetwork(k, p, f_z, x, y, 0.19, ri, True)
     b = MirroredLugreNetwork(k, p, f_z, x, y, 0.19, ri, True, compiled=False)
     sd = np.array([0.03, 0.0])
@@ -96,7 +96,7 @@ def test_half_kernel_equals_half_reference_on_a_fast_drag() -> None:
 
 def test_mirror_rejects_what_breaks_the_symmetry() -> None:
     k, f_z, x, y = _patch()
-    p = running_in_setup().build()[0].p
+    p = running_in_setup(slaved_unloaded=False).build()[0].p
     net = MirroredLugreNetwork(k, p, f_z, x, y, 0.19, None, True)
     with pytest.raises(ModelParameterError, match="along x"):
         net.advance(0.001, np.array([1e-3, 1e-4]))
@@ -111,5 +111,6 @@ def test_mirror_rejects_what_breaks_the_symmetry() -> None:
     with pytest.raises(ModelParameterError, match="not symmetric"):
         mirror_map(np.array([0.0, 1.0]), np.array([1.0, -2.0]))
     with pytest.raises(ModelParameterError, match="scheme 'verlet'"):
-        dataclasses.replace(running_in_setup(), mirror=True, scheme="exponential",
-                            running_in=None, implicit_friction=False).build_network()
+        dataclasses.replace(running_in_setup(slaved_unloaded=False), mirror=True,
+                            scheme="exponential", running_in=None,
+                            implicit_friction=False).build_network()

@@ -22,7 +22,7 @@ SD = np.array([8.8e-4, 0.0])
 def _net(step_factor: float = 0.19, refine: bool = True, kick_updates: int | None = 1,
          adaptive: float | None = None,
          step_range: tuple[float, float] = (0.095, 0.6)) -> VerletLugreNetwork:
-    setup = running_in_setup()
+    setup = running_in_setup(slaved_unloaded=False)
     net, _, _ = setup.build()
     return VerletLugreNetwork(net.K, net.p, net.f_z, step_factor=step_factor,
                               running_in=setup.running_in, implicit_friction=True,

@@ -341,29 +341,61 @@ RUNNING_IN_SIGMA1_TOTAL = 557.0  # [N s/m] 2 sqrt(σ0 M), M = 78 g: the hollow s
 #: at 4x fewer steps; the explicit-damping kicks need 0.047 (``RUNNING_IN_EXPLICIT_STEP_FACTOR``)
 RUNNING_IN_STEP_FACTOR = 0.19
 RUNNING_IN_EXPLICIT_STEP_FACTOR = 0.047
+#: session 7, the figures' setting (``running_in_setup()``): the linearly implicit kicks with
+#: the slaved-bristle kicks of the near-unloaded beams (``refine_unloaded``, session 6b) at
+#: step factor 0.38 (the kick's cap is at ~0.41 for this E; ±5 % stays under it), with
+#: (λ0, d_c, E) RE-IDENTIFIED for exactly that integrator by the session-5 procedure
+#: (Nelder-Mead in logit λ0, log d_c, log E on both Fig. 3.5(c) cycles, J = Σ (A/A_seed - 1)^2
+#: + (T/T_seed - 1)^2 over 4-6 s and 15-20 s of a 20 s run, 100 Hz means), with J averaged
+#: over three runs at step factors 0.38 (1 + {0, -0.013, +0.013}) because a single run's
+#: cycles depend on the symmetry-broken state it lands in (docs "Session 7"):
+#:   python bench/bench_shoe_contact_running_in.py --identify --fit-e --step-factor 0.38 \
+#:       --ensemble 0 -0.013 0.013 --start 0.645 6.07e-3 4.52e5
+#: (45 points, 346 s CPU; the start is the single-run identification at 0.38). Result λ0 0.645,
+#: d_c 7.47 mm, E 4.52e5 Pa, mean J 0.0305.
+RUNNING_IN_SLAVED_STEP_FACTOR = 0.38
+RUNNING_IN_SLAVED_RATIO = 0.645  # λ0: μ_S0 = 0.490, μ_C0 = 0.368
+RUNNING_IN_SLAVED_DISTANCE = 7.47e-3  # [m] d_c
+RUNNING_IN_SLAVED_YOUNGS_MODULUS = 4.52e5  # [Pa]
 
 
 def running_in_setup(explicit_damping: bool = False, mirror: bool = False,
-                     linear_kicks: bool = True) -> FingertipSetup:
+                     linear_kicks: bool = True, slaved_unloaded: bool = True) -> FingertipSetup:
     """The fingertip with running-in friction identified against both Fig. 3.5(c) cycles.
 
     Table 3.1/3.2 as read (module docstring) except the two open values and the option:
     σ1 = 2 sqrt(σ0 M) with M the hollow specimen cap (session 4), E identified, and μ_S, μ_C
     rising with each beam's sliding distance from λ0 of their Table 3.1 values (``RunningIn``).
-    Integrated with the locally implicit friction kicks (``implicit_friction``, session 5b)
-    at ``RUNNING_IN_STEP_FACTOR``; ``explicit_damping=True`` gives the session-5 set (the
-    explicit-damping kicks at their converged ``RUNNING_IN_EXPLICIT_STEP_FACTOR``, the
-    identification's integrator). ``linear_kicks`` (default, session 6): every implicit
-    kick is one Newton update from the linear extrapolation of the tip speed
-    (``kick_updates=1``, the linearly implicit kicks: 1.6x cheaper per step, the same
-    figures); False: the kicks iterated to the Newton stop test (session 5b).
+
+    Default (session 7, the figures' setting): the locally implicit friction kicks
+    (``implicit_friction``, session 5b), linearly implicit (one Newton update from the
+    extrapolated tip speed, ``kick_updates=1``, session 6), the near-unloaded beams with the
+    slaved-bristle kick (``refine_unloaded``, session 6b), at ``RUNNING_IN_SLAVED_STEP_FACTOR``
+    (0.38), with (λ0, d_c, E) = ``RUNNING_IN_SLAVED_*`` identified for exactly this integrator.
+
+    ``slaved_unloaded=False`` gives the session-6 setting: the same kicks with the exact kick
+    on the unloaded beams at ``RUNNING_IN_STEP_FACTOR`` (0.19, just under the half-cap guard
+    of the linear kicks) and the session-5 constants ``RUNNING_IN_RATIO``, ``_DISTANCE``,
+    ``_YOUNGS_MODULUS``. Every other option below also takes the session-5 constants (the
+    integrators they were identified or validated with), whatever ``slaved_unloaded`` says.
+    ``explicit_damping=True`` gives the session-5 set (the explicit-damping kicks at their
+    converged ``RUNNING_IN_EXPLICIT_STEP_FACTOR``, the identification's integrator).
+    ``linear_kicks=False``: the kicks iterated to the Newton stop test (session 5b) at 0.19.
     ``mirror=True`` (implicit kicks only): the y >= 0 half of
     the mirror-symmetric patch (``lugre_mirror``, session 6): half the cost, but it is the
     symmetric orbit, which the full network leaves by a symmetry-breaking instability, and
     its cycles are 7.8 N / 0.21 s against 5.6 N / 0.15 s (4-6 s): NOT the figures' setting.
-    docs/shoe_contact.md, "Session 5", "Session 5b" and "Session 6".
+    docs/shoe_contact.md, "Session 5", "Session 5b", "Session 6", "Session 6b", "Session 7".
     """
     base = FingertipSetup()
+    if slaved_unloaded and linear_kicks and not explicit_damping and not mirror:
+        return FingertipSetup(
+            youngs_modulus=RUNNING_IN_SLAVED_YOUNGS_MODULUS,
+            sigma1_total=RUNNING_IN_SIGMA1_TOTAL, step_factor=RUNNING_IN_SLAVED_STEP_FACTOR,
+            implicit_friction=True, kick_updates=1, refine_unloaded=True,
+            running_in=RunningIn(RUNNING_IN_SLAVED_RATIO * base.mu_s,
+                                 RUNNING_IN_SLAVED_RATIO * base.mu_c,
+                                 RUNNING_IN_SLAVED_DISTANCE))
     return FingertipSetup(
         youngs_modulus=RUNNING_IN_YOUNGS_MODULUS, sigma1_total=RUNNING_IN_SIGMA1_TOTAL,
         step_factor=(RUNNING_IN_EXPLICIT_STEP_FACTOR if explicit_damping
