@@ -17,7 +17,7 @@ from shoe_contact.core.fingertip import (
     stick_slip_cycles,
 )
 from shoe_contact.core.lugre import LugreParams
-from shoe_contact.core.lugre_verlet import RunningIn, VerletLugreNetwork
+from shoe_contact.core.lugre_verlet import RunningIn, VerletLugreNetwork, implicit_step_cap
 
 
 def _one_beam(mu_s0: float, mu_c0: float, d_c: float,
@@ -150,14 +150,49 @@ def _window(t: np.ndarray, f: np.ndarray, lo: float, hi: float) -> tuple[float, 
     return float(np.median(cyc.amplitudes[sel])), float(span / sel.size), float(np.median(slopes))
 
 
+def test_profile_is_the_session7_setting_and_session6_stays_reachable() -> None:
+    # the figures' setting (session 7): linear kicks, slaved unloaded beams, step factor 0.38
+    # with the constants identified for that integrator; the step stays under the kick's cap
+    # with a 5 % margin (the robustness checks of docs "Session 7" run at 0.361 and 0.399)
+    prof = running_in_setup()
+    assert prof.implicit_friction and prof.kick_updates == 1 and prof.refine_unloaded
+    assert prof.step_factor == 0.38 and prof.youngs_modulus == 4.52e5
+    assert prof.running_in is not None
+    assert (prof.running_in.mu_s0, prof.running_in.mu_c0, prof.running_in.distance) == \
+        pytest.approx((0.645 * 0.76, 0.645 * 0.57, 7.47e-3), rel=1e-12)
+    net, _, _ = prof.build_network()
+    assert isinstance(net, VerletLugreNetwork)
+    assert net.h_max == pytest.approx(2.0 * 0.38 / net.omega_max, rel=1e-12)  # not capped
+    assert 1.05 * net.h_max < implicit_step_cap(net.p, prof.running_in)
+    # slaved_unloaded=False: the session-6 setting, field for field
+    old = running_in_setup(slaved_unloaded=False)
+    base = FingertipSetup()
+    assert old == dataclasses.replace(
+        base, youngs_modulus=4.34e5, sigma1_total=557.0, step_factor=0.19,
+        implicit_friction=True, kick_updates=1,
+        running_in=RunningIn(0.61 * base.mu_s, 0.61 * base.mu_c, 5.1e-3))
+    # the other schemes keep the session-5 constants whatever slaved_unloaded says
+    for kw in ({"linear_kicks": False}, {"mirror": True}, {"explicit_damping": True}):
+        a = running_in_setup(**kw)  # type: ignore[arg-type]
+        assert a == running_in_setup(slaved_unloaded=False, **kw)  # type: ignore[arg-type]
+        assert a.youngs_modulus == 4.34e5 and not a.refine_unloaded
+
+
 def test_fingertip_profile_transient_cycle_and_growth() -> None:
     # seed Fig. 3.5(c): transient cycles (~5 s) of 6.5 N / 0.145 s, growing with the sliding
     # distance at a constant stick slope; the steady figures (15-20 s) take a 20 s run and are
-    # printed by bench/bench_shoe_contact_running_in.py
-    run = run_fingertip(running_in_setup(), 6.0, sample=0.01, profile_every=1.0)
-    a_tr, t_tr, k_tr = _window(run.t, run.friction, 4.0, 6.0)
+    # printed by bench/bench_shoe_contact_running_in.py. The profile is the session-7 setting
+    # and it is read as the bench reads it: the bench's 2 ms samples (so the same steps, the
+    # same trajectory: a run's cycles depend on the symmetry-broken state it lands in, and
+    # 10 ms samples take other steps) averaged to the sensor's 100 Hz. Measured: 4-6 s
+    # 5.83 N / 0.159 s, 1-3 s 4.78 N / 0.132 s (with 10 ms samples 5.38 / 0.152, 4.65 / 0.133)
+    run = run_fingertip(running_in_setup(), 6.0, sample=0.002, profile_every=1.0)
+    n10 = run.t.size // 5
+    t10 = run.t[4:5 * n10:5]
+    f10 = run.friction[:5 * n10].reshape(n10, 5).mean(axis=1)
+    a_tr, t_tr, k_tr = _window(t10, f10, 4.0, 6.0)
     assert a_tr == pytest.approx(6.5, rel=0.2) and t_tr == pytest.approx(0.145, rel=0.2)
-    a_1, t_1, k_1 = _window(run.t, run.friction, 1.0, 3.0)
+    a_1, t_1, k_1 = _window(t10, f10, 1.0, 3.0)
     # the cycle grows (the constant-coefficient network grows by ~10 % from 1-3 s to 4-6 s
     # while it settles, bench --no-running-in) ...
     assert a_tr > 1.15 * a_1 and t_tr > 1.08 * t_1

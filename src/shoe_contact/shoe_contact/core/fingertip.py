@@ -65,6 +65,13 @@ same figures (5.68 N / 0.155 s, 6.99 N / 0.181 s). Options, not the figures' set
 ``mirror`` (the y >= 0 half network, ``lugre_mirror``: half the cost, but the symmetric
 orbit, which the full network leaves by a symmetry-breaking instability; its cycles are
 ~40 % long) and ``adaptive_tolerance`` (a step-size controller; a cliff at η 0.012).
+
+Session 7 (docs "Session 7"): :func:`running_in_setup` adds the slaved-bristle kicks of the
+near-unloaded beams (``refine_unloaded``, session 6b), which admit the linear kicks at step
+factor 0.38 (2x the session-6 step), and (λ0, d_c, E) = (0.645, 7.47 mm, 4.52e5 Pa)
+re-identified for exactly that integrator: 5.97 N / 0.160 s and 7.40 N / 0.191 s, within
+20 % at step factors 0.361-0.399 too, ~12-13x real time by CPU. ``slaved_unloaded=False``
+gives the session-6 setting.
 """
 
 from __future__ import annotations
