@@ -105,3 +105,28 @@ def test_a_small_first_perturbation_ends_the_scored_walking():
         assert by_hs[h].after_patch and not by_hs[h].is_normal and not by_hs[h].is_slip
     assert by_hs[4.3].secondary_slip
     assert outside == 0
+
+
+def test_x_s_error_window_ends_at_the_first_lift_off():
+    """A slide whose foot hops: the error stops at the lift-off, touch-down bounces do not."""
+    leg = _leg(HS, [FIRST])
+    t = leg.truth.t
+    # the foot bounces 5 ms after the heel strike (2 ms in the air), then lifts off at
+    # hs + 60 ms and lands again at hs + 80 ms, where gait_sim's x_s restarts at 0
+    air = ((t >= 3.205) & (t < 3.207)) | ((t >= 3.26) & (t < 3.28))
+    leg.truth.in_contact[air] = 0.0
+    leg.truth.x_s[(t >= 3.26)] -= np.interp(3.26, t, leg.truth.x_s)
+    # an EKF exact until the lift-off that runs on through the hop and the new contact
+    ekf = _result(ekf=(3.2, 3.6, lambda tt: (tt - 3.2) / 0.3 * 0.2))
+    sts, _, _ = evaluate_leg_full("b", leg, ekf, 0.02, 0.005)
+    s = next(s for s in sts if s.is_slip)
+    assert s.xs_rms_100ms < 1e-9 and s.xs_err_max_100ms < 1e-9
+    # a 10 mm EKF offset over the whole window is still an error up to the lift-off
+    off = _result(ekf=(3.2, 3.6, lambda tt: (tt - 3.2) / 0.3 * 0.2 + 0.01))
+    sts, _, _ = evaluate_leg_full("b", leg, off, 0.02, 0.005)
+    assert next(s for s in sts if s.is_slip).xs_rms_100ms == pytest.approx(0.01, rel=1e-6)
+    # without the hop the same EKF has the whole 100 ms window, and the restarted truth
+    # would have counted as error
+    leg.truth.in_contact[:] = 1.0
+    sts, _, _ = evaluate_leg_full("b", leg, ekf, 0.02, 0.005)
+    assert next(s for s in sts if s.is_slip).xs_err_max_100ms > 0.03

@@ -25,7 +25,9 @@ Definitions (stated here once; the bench and slip_bringup's ``slip_eval`` use th
   strike is nearest to the detector's heel strike, with the detection stamp within
   [hs - 30 ms, hs + 450 ms]; a detection in no stance window is *outside* (counted as false
   when it happens before the first slip).
-* **x_s error**: over [hs, hs + 100 ms] of each slip (and normal) stance, the detector's x_s
+* **x_s error**: over [hs, hs + 100 ms] of each slip (and normal) stance, ended early at the
+  foot's first true lift-off after a 20 ms touch-down de-bounce (a hop of the sliding foot: the
+  truth's x_s restarts at the next contact, the EKF's does not), the detector's x_s
   where the EKF of this stance runs (its heel strike within 50 ms of the true one) and 0 (no
   slip estimated) where it does not: a late or missing EKF start counts as error, not as a gap.
 """
@@ -163,12 +165,29 @@ def evaluate_leg_full(
     if tr.t.size:
         for s in out:
             if s.is_slip or s.is_normal:
-                _xs_error(s, r, tr.t, tr.x_s)
+                _xs_error(s, r, tr.t, tr.x_s, tr.in_contact)
     return out, outside, outside_after
 
 
-def _xs_error(s: StanceEval, r: ReplayResult, t_truth: np.ndarray, x_truth: np.ndarray) -> None:
-    m = (r.t >= s.hs) & (r.t <= s.hs + 0.1)
+#: touch-down bounces within this time of the heel strike are part of its contact [s]
+LIFT_OFF_DEBOUNCE = 0.02
+
+
+def _xs_error(s: StanceEval, r: ReplayResult, t_truth: np.ndarray, x_truth: np.ndarray,
+              contact: np.ndarray) -> None:
+    """x_s error of stance ``s`` over [hs, min(hs + 100 ms, first lift-off)).
+
+    The window ends where the foot first leaves the floor (after a 20 ms touch-down
+    de-bounce): a sliding foot that hops lands with a new contact, where gait_sim's truth
+    x_s restarts at 0 while the EKF (its model has the foot on the floor) runs on; the slide
+    of this contact has ended there (its SLIP_END), so what comes after is not heel slip.
+    """
+    end = s.hs + 0.1
+    off = (t_truth > s.hs + LIFT_OFF_DEBOUNCE) & (t_truth <= end) & (contact <= 0)
+    if off.any():
+        m = (r.t >= s.hs) & (r.t < float(t_truth[off][0]))
+    else:
+        m = (r.t >= s.hs) & (r.t <= end)
     if m.sum() < 2:
         return
     mine = (r.ekf_active[m] > 0.5) & (np.abs(r.heel_strike_stamp[m] - s.hs) < 0.05)
