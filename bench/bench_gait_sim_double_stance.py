@@ -33,13 +33,13 @@ SCUFF = 60   # [ms] a contact shorter than this is a swing foot touching the flo
 # extra GaitParams (the bags' own --gait)
 BENCHMARK = [
     ("slip_mu0.05_recovered_left", 1.2, "left", 0.05, 0.08, 0.4, 8.0, {}),
-    ("slip_mu0.05_fall_right", 1.2, "right", 0.05, 0.08, 0.6, 8.0, {}),
+    ("slip_mu0.05_fall_right", 1.2, "right", 0.05, 0.08, 0.65, 8.0, {}),
     ("slip_mu0.10_recovered_left", 1.2, "left", 0.1, 0.55, 0.4, 8.0, {}),
     ("slip_mu0.10_fall_left", 1.2, "left", 0.1, 0.55, 0.6, 8.0, {}),
     ("slip_mu0.05_recovered_right_1khz", 1.2, "right", 0.05, 0.08, 0.4, 3.4, {}),
     ("slip_mu0.10_fall_left_1khz", 1.2, "left", 0.1, 0.55, 0.6, 8.0, {}),
-    ("slip_mu0.12_recovered_s3s4s2_left", 0.9, "left", 0.12, 0.55, 0.45, 3.6,
-     {"step_kp_hip": 225.0}),
+    ("slip_mu0.13_recovered_s3s4s2_left", 0.88, "left", 0.13, 0.55, 0.45, 3.6,
+     {"step_kp_hip": 300.0}),
 ]
 SUBJECTS = ("1.55/50", "1.75/75", "subject_tall_heavy")
 

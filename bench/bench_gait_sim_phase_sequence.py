@@ -7,8 +7,9 @@ Prints the figures of docs/gait_sim.md "Phase sequences":
    peak come, before or after the trailing toe-off?
 2. Slip onsets on uniform patches (μ_s / μ_d grid): onset after the heel strike against the
    trailing toe-off, and the ground-truth phase when the slip is confirmed.
-3. The trial of bags/slip_mu0.10_recovered_s3s4s2_left_100hz.mcap (1.0 m/s, soap μ_s 0.55 /
-   μ_d 0.1, 0.45 m patch, step_kp_hip 225) and the same with the default step gain (900):
+3. The trial of bags/slip_mu0.13_recovered_s3s4s2_left_100hz.mcap (0.88 m/s, soapy patch
+   μ_s 0.55 / μ_d 0.13, 0.45 m, step_kp_hip 300; before session 7: 1.0 m/s, μ_d 0.1,
+   step_kp_hip 225) and the same with the default step gain (900):
    ground-truth phase timeline next to the physical events (slide stop, step load, flight).
 
 Run: python bench/bench_gait_sim_phase_sequence.py [--quick]   (~20 s CPU; --quick ~6 s)
@@ -147,11 +148,11 @@ def main() -> None:
               f"({1000 * (r['flagged_t'] - r['hs']):.0f} ms) "
               f"| {float(r['slip']['distance']):.3f} |")
 
-    for kp in (225.0, None):
+    for kp in (300.0, None):
         label = f"step_kp_hip {kp:.0f}" if kp else "default step_kp_hip (900)"
-        print(f"\n3) 1.0 m/s, soap μ_s 0.55 / μ_d 0.1, patch 0.45 m, delay 0.2 s, {label} "
+        print(f"\n3) 0.88 m/s, μ_s 0.55 / μ_d 0.13, patch 0.45 m, delay 0.2 s, {label} "
               "(1 kHz truth)")
-        timeline(slip_trial(1.0, 0.55, 0.1, 0.45, rate=1000.0,
+        timeline(slip_trial(0.88, 0.55, 0.13, 0.45, rate=1000.0,
                             gait={"step_kp_hip": kp} if kp else None))
     ru = resource.getrusage(resource.RUSAGE_SELF)
     with open("/proc/loadavg") as fh:

@@ -16,11 +16,10 @@
     #   kp_ankle_preswing: 400.0 # This pair: double stance 23.0 -> 25.0 % at 1.2 m/s, but the
     #                            # leading foot unloads to 0.22 BW in weight acceptance at
     #                            # 1.0 m/s (docs/gait_sim.md, "Double stance")
-    #   ds_transfer: 0.17        # or the double-stance weight-transfer gait (session 6,
-    #   retraction_start: 0.835  # WEIGHT_TRANSFER_GAIT): 27.8 % at 1.2 m/s instead of 23.0,
-    #   retraction: 0.16         # but slips start up to ~85 ms after heel strike and the
-    #   retraction_slope: 0.5    # detector profile then flags normal stances (docs, "Double
-    #                            # stance")
+    #   ds_transfer: 0.0         # the double-stance weight-transfer law is the default since
+    #   retraction_start: 0.85   # session 7 (27.9 % at 1.2 m/s); these three give the gait
+    #   retraction: 0.12         # before it (SESSION5_GAIT, 23.0 %; docs/gait_sim.md,
+    #                            # "Double stance")
     imu:
       accel_noise: 0.04          # [m/s^2] white noise std per sample
       gyro_noise: 0.004          # [rad/s]

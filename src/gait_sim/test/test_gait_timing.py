@@ -18,10 +18,14 @@ from gait_sim.core.trial import Trial, TrialConfig
 ROOT = Path(__file__).resolve().parents[3]
 PRESWING = {"preswing_phase_rate": 0.8, "toe_off_phase": 0.65}
 # the double-stance weight-transfer law (GaitParams.ds_transfer, docs/gait_sim.md "Double
-# stance", session 6) with the earlier swing retraction it is measured with
+# stance", session 6) with session 6's variant L4 of the earlier swing retraction, spelled out
+# (the defaults since session 7 differ only in retraction_start 0.83 and retraction_slope 0.3)
 DS_LAW = {"ds_transfer": 0.17, "ds_transfer_bw": 1.0, "ds_transfer_plateau": 0.55,
           "ds_transfer_gain": 1.0, "ds_transfer_ki": 300.0, "ds_transfer_knee": 0.0,
           "retraction_start": 0.835, "retraction": 0.16, "retraction_slope": 0.5}
+# the gait before session 7 (controller.SESSION5_GAIT): no weight-transfer law, the later,
+# smaller retraction
+LAW_OFF = {"ds_transfer": 0.0, "retraction_start": 0.85, "retraction": 0.12}
 
 
 def _steps(cfg: TrialConfig, compiled: bool, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -34,7 +38,8 @@ def _steps(cfg: TrialConfig, compiled: bool, n: int) -> tuple[np.ndarray, np.nda
     return np.array(q), np.array(tau)
 
 
-@pytest.mark.parametrize("gait", [PRESWING, DS_LAW], ids=["preswing", "ds_transfer"])
+@pytest.mark.parametrize("gait", [PRESWING, DS_LAW, LAW_OFF],
+                         ids=["preswing", "ds_transfer_l4", "ds_transfer_off"])
 def test_timing_kernel_equals_the_python_controller(gait):
     """With the override on, the compiled torque law follows the Python one step by step."""
     cfg = TrialConfig(duration=2.0, rate=1000.0, noisy=False, gait=dict(gait))
@@ -53,7 +58,8 @@ def _walk(speed: float, gait: dict[str, float]) -> Trial:
 
 def test_slower_preswing_lengthens_double_stance():
     """The trailing leg's later toe-off posture keeps it on the floor longer (1.0 m/s)."""
-    base, late = _walk(1.0, {}), _walk(1.0, dict(PRESWING))
+    # on the pre-session-7 gait, where the trailing foot rolls off by its posture
+    base, late = _walk(1.0, dict(LAW_OFF)), _walk(1.0, {**LAW_OFF, **PRESWING})
     for tr in (base, late):
         assert tr.summary.outcome == "normal" and not tr.summary.slips
     assert late.summary.double_stance_fraction > base.summary.double_stance_fraction + 0.02
@@ -147,9 +153,10 @@ def _double_stances(gait: dict[str, float]) -> list[tuple[int, float]]:
 
 
 def test_weight_transfer_holds_the_trailing_foot_down_longer():
-    """1.2 m/s: the default's trailing foot rolls off ~134 ms after the other heel strike;
-    the law keeps it loaded (> 10 % BW at 140 ms) and double stance lasts > 145 ms."""
-    base, law = _double_stances({}), _double_stances(dict(DS_LAW))
+    """1.2 m/s: without the law (the gait before session 7) the trailing foot rolls off
+    ~134 ms after the other heel strike; the law (the default) keeps it loaded (> 10 % BW at
+    140 ms) and double stance lasts > 145 ms."""
+    base, law = _double_stances(dict(LAW_OFF)), _double_stances({})
     assert len(base) >= 6 and len(law) >= 6
     assert max(d for d, _ in base) < 140 and max(x for _, x in base) < 0.01
     assert min(d for d, _ in law) > 145 and min(x for _, x in law) > 0.1

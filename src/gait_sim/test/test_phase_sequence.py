@@ -1,21 +1,28 @@
 """Ch. 6.5's recovered-slip sequence S1 -> S3 -> S4 -> S2 -> S1, from the physics (issue 3).
 
-The trial of bags/slip_mu0.10_recovered_s3s4s2_left_100hz.mcap (bags/make_benchmark.sh):
-1.0 m/s, a soap patch of seed Table 2.1 (μ_s 0.55 / μ_d 0.1), 0.45 m long, reaction delay
-0.2 s (ch. 6.7), compensatory-step hip gain ``step_kp_hip`` 225 N m/rad. With the default
-900 N m/rad the step's saturated swing-hip torque, reacted by the stance hip, lifts the
-slipped foot off the floor at the reaction (flight, no S4).
+The trial of bags/slip_mu0.13_recovered_s3s4s2_left_100hz.mcap (bags/make_benchmark.sh):
+0.88 m/s, a soapy patch μ_s 0.55 / μ_d 0.13 (Table 2.1's soap has μ_d 0.1), 0.45 m long,
+reaction delay 0.2 s (ch. 6.7), compensatory-step hip gain ``step_kp_hip`` 300 N m/rad. With
+the default 900 N m/rad the step's saturated swing-hip torque, reacted by the stance hip,
+lifts the slipped foot off the floor at the reaction (flight, no S4).
 
-What happens, in ms after the heel strike on the patch:
-- 111: the slip onset. The slide starts in the terminal double stance, when the trailing
+Session 7 (the double-stance weight-transfer gait is the default): the heel lands faster
+(0.17 m/s at 1.0 m/s instead of 0.06) and a soap patch slips at the heel strike from ~0.95 m/s
+up, so the session-5 trial (1.0 m/s, μ_d 0.1, step_kp_hip 225) no longer shows the sequence;
+at 0.88 m/s with μ_d 0.13 the heel is arrested again and the slide starts as the trailing
+foot unloads (docs/gait_sim.md, "Phase sequences"). The setting is narrow: μ_d 0.125 and 0.135
+fail at 0.88 m/s; 0.87-0.89 m/s, patches of 0.42-0.48 m and step_kp_hip 225-400 pass.
+
+What happens, in ms after the heel strike on the patch (bench_gait_sim_phase_sequence.py):
+- 104: the slip onset. The slide starts in the terminal double stance, when the trailing
   foot has unloaded, not at the heel strike. The loading-response RCOF peak of this walker
   comes before the trailing toe-off (docs/gait_sim.md, bench_gait_sim_phase_sequence.py), so
   on a uniform patch no slip starts after it.
-- 161: the trailing toe-off, the foot still sliding: S3 (single-stance slip).
-- 312: the reaction.
-- 364: the swing leg lands on the patch, loaded, while the slipped foot still slides: S4.
-- 453: both slides have stopped, both feet down: S2.
-- 527: the stepping foot lifts for its next step: S1 on the slipped foot.
+- 183: the trailing toe-off, the foot still sliding: S3 (single-stance slip).
+- 304: the reaction.
+- 355: the swing leg lands on the patch, loaded, while the slipped foot still slides: S4.
+- 451: both slides have stopped, both feet down: S2.
+- 534: the stepping foot lifts for its next step: S1 on the slipped foot.
 """
 
 import pytest
@@ -31,11 +38,11 @@ from gait_sim.core.ground_truth import (
 from gait_sim.core.trial import SlipConfig, Trial, TrialConfig
 
 
-def _cfg(step_kp_hip: float | None = 225.0) -> TrialConfig:
+def _cfg(step_kp_hip: float | None = 300.0) -> TrialConfig:
     gait = {} if step_kp_hip is None else {"step_kp_hip": step_kp_hip}
-    return TrialConfig(speed=1.0, rate=1000.0, duration=3.0, noisy=False, seed=205,
+    return TrialConfig(speed=0.88, rate=1000.0, duration=3.2, noisy=False, seed=205,
                        reaction_delay=0.2, gait=gait,
-                       slip=SlipConfig(side="left", step=2, mu_static=0.55, mu_dynamic=0.1,
+                       slip=SlipConfig(side="left", step=2, mu_static=0.55, mu_dynamic=0.13,
                                        length=0.45))
 
 

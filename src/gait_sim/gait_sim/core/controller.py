@@ -15,7 +15,8 @@ robust with SIMBICON-style balance feedback (Yin, Loken, van de Panne, SIGGRAPH 
   Toe-off happens when the trailing leg's phase reaches ``toe_off_phase``; the swing ends
   at the detected heel strike (normal load) and roles swap. Over late swing the thigh
   retracts by ``retraction`` beyond the reference (swing-leg retraction), so the heel meets
-  the floor nearly at rest horizontally (0.1-0.4 m/s, no heel-strike skid).
+  the floor slowly forwards (0.17-0.6 m/s at 1.0-1.7 m/s, a 1-2 mm heel-strike skid on the
+  dry floor; fast enough that a soap-patch slip starts at the heel strike).
 * Stance ankle: stiff enough (``kp_ankle``) to hold the shank over the foot in mid/late
   stance, so the heel rises and the ankle plantarflexes in push-off instead of the body
   falling onto the leading leg (which gave a ~2.3 BW impact at heel strike).
@@ -23,6 +24,11 @@ robust with SIMBICON-style balance feedback (Yin, Loken, van de Panne, SIGGRAPH 
   knee and ankle yield (``kp_knee_preswing``, ``kp_ankle_preswing``), so the weight passes to
   the leading leg during double stance instead of the two stiff legs fighting (which
   bounced the leading foot off the floor at ~10 % of stance).
+* Double stance (weight-transfer law, ``ds_transfer``): after the other heel strike the
+  trailing leg's toe carries a falling share of the body weight (a PI on its load, realised
+  by the ankle through the Jacobian transpose), so it hands the weight over instead of
+  rolling off; with the earlier swing retraction, 27.9 % double stance at 1.2 m/s (the
+  seed's 28 %, ch. 4.3; docs/gait_sim.md "Double stance", session 7).
 * Slip reaction (ch. 6.7): ``reaction_delay`` after the slip onset the CNS reacts: the
   slipping leg's hip extends and knee flexes to pull the foot back under the body, the
   other leg makes a fast compensatory step (late-swing targets with placement ahead of the
@@ -107,11 +113,12 @@ class GaitParams:
     swing_lead: float = 0.05           # [-] swing targets run this much phase ahead (lag)
     clearance_knee: float = 0.15       # [rad] extra swing knee flexion at mid-swing
     clearance_width: float = 0.35      # [-] phase span of the clearance bump from 0.6
-    retraction: float = 0.12           # [rad] extra swing-thigh retraction over late swing at
+    retraction: float = 0.16           # [rad] extra swing-thigh retraction over late swing at
     retraction_slope: float = 0.3      # 1.2 m/s, plus this [rad s/m] per m/s faster (less
     retraction_min: float = 0.1        # when slower, down to retraction_min [rad])
-    retraction_start: float = 0.85     # [-] swing phase where the retraction ramp (0.1 long) starts
-    # (the weight-transfer preset WEIGHT_TRANSFER_GAIT below uses 0.16, 0.5, 0.835)
+    retraction_start: float = 0.83     # [-] swing phase where the retraction ramp (0.1 long) starts
+    # (session 7 defaults, with the weight-transfer law below; before: 0.12 rad from 0.85,
+    # SESSION5_GAIT; the session-6 preset WEIGHT_TRANSFER_GAIT uses 0.16, 0.5, 0.835)
     clearance_ankle: float = 0.1       # [rad] minimum swing ankle dorsiflexion after toe-off
     kp_knee_preswing: float = 100.0    # trailing stance knee after the other heel strike (0: off)
     kd_knee_preswing: float = 10.0
@@ -121,11 +128,11 @@ class GaitParams:
     preswing_phase_rate: float = 1.0   # [-] rate at which the trailing stance leg's knee/ankle
     # reference runs through pre-swing (phase > 0.5): < 1 delays the toe-off posture (1: the
     # reference's timing, the default)
-    ds_transfer: float = 0.0           # [-] phase span over which the trailing leg hands its
+    ds_transfer: float = 0.17          # [-] phase span over which the trailing leg hands its
     # share of the body weight to the leading leg after the other heel strike (double-stance
     # weight-transfer law, in the spirit of the seed's double-stance controller (4.3)-(4.4));
-    # 0: off, the default (the trailing foot rolls off when it reaches its toe-off posture;
-    # the law's other parameters below are those of WEIGHT_TRANSFER_GAIT, session 6)
+    # 0: off (the trailing foot rolls off when it reaches its toe-off posture; the default
+    # before session 7, SESSION5_GAIT)
     ds_transfer_gain: float = 1.0      # [N/N] virtual floor force per N of trailing-load error
     ds_transfer_shape: float = 1.0     # [-] trailing share of the load (1 - s)^shape, s: 0 -> 1
     ds_transfer_plateau: float = 0.55  # [-] ... capped at this share: min(plateau, (1 - s)^shape)
@@ -153,16 +160,22 @@ class GaitParams:
         return ref.stride_time * math.sqrt(ref.speed / v)
 
 
-#: The double-stance weight-transfer gait of session 6 (docs/gait_sim.md, "Double stance"):
-#: the law on, an earlier and larger swing retraction. 27.8 % double stance at 1.2 m/s (the
-#: default gait: 23.0 %); not the default because slip onsets move up to ~85 ms after heel
-#: strike and the slip detector's gait_sim profile, placed on the default gait, then flags 3
-#: of 697 normal stances of a fresh set. ``GaitParams(**WEIGHT_TRANSFER_GAIT)`` or
-#: ``gait_sim trial --gait ds_transfer=0.17 --gait retraction_start=0.835 --gait
-#: retraction=0.16 --gait retraction_slope=0.5``.
+#: The session-6 variant "L4" of the weight-transfer gait (docs/gait_sim.md, "Double
+#: stance"): the default's law and retraction, but retracting from phase 0.835 and 0.5 rad per
+#: m/s faster instead of 0.3: 27.8 % double stance at 1.2 m/s too, but the heel lands slowly
+#: above ~1.2 m/s (down to -0.06 m/s at 1.5 m/s), so soap-patch slips start up to ~115 ms after
+#: heel strike, and the sliding foot of fast mu 0.05 slips leaves the floor more often.
+#: ``GaitParams(**WEIGHT_TRANSFER_GAIT)`` or ``gait_sim trial --gait retraction_start=0.835
+#: --gait retraction_slope=0.5``.
 WEIGHT_TRANSFER_GAIT: dict[str, float] = {
     "ds_transfer": 0.17, "retraction_start": 0.835, "retraction": 0.16,
     "retraction_slope": 0.5}
+
+#: The default gait before session 7 (23.0 % double stance at 1.2 m/s): no weight-transfer
+#: law, the later and smaller swing retraction. ``GaitParams(**SESSION5_GAIT)`` or
+#: ``gait_sim trial --gait ds_transfer=0 --gait retraction_start=0.85 --gait retraction=0.12``.
+SESSION5_GAIT: dict[str, float] = {
+    "ds_transfer": 0.0, "retraction_start": 0.85, "retraction": 0.12}
 
 
 @dataclass
