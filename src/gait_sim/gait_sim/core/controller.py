@@ -162,9 +162,10 @@ class GaitParams:
 
 #: The session-6 variant "L4" of the weight-transfer gait (docs/gait_sim.md, "Double
 #: stance"): the default's law and retraction, but retracting from phase 0.835 and 0.5 rad per
-#: m/s faster instead of 0.3: 27.8 % double stance at 1.2 m/s too, but the heel lands slowly
-#: above ~1.2 m/s (down to -0.06 m/s at 1.5 m/s), so soap-patch slips start up to ~115 ms after
-#: heel strike, and the sliding foot of fast mu 0.05 slips leaves the floor more often.
+#: m/s faster instead of 0.3: 27.8 % double stance at 1.2 m/s too, but the heel lands slower
+#: as the speed rises (0.14-0.27 m/s at 1.5 m/s against 0.31-0.42), so soap-patch slips drawn at
+#: 1.2-1.5 m/s start up to ~115 ms after heel strike, and the sliding foot of fast mu 0.05 slips
+#: leaves the floor more often.
 #: ``GaitParams(**WEIGHT_TRANSFER_GAIT)`` or ``gait_sim trial --gait retraction_start=0.835
 #: --gait retraction_slope=0.5``.
 WEIGHT_TRANSFER_GAIT: dict[str, float] = {
