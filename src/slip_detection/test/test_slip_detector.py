@@ -154,3 +154,39 @@ def test_slide_window_must_exceed_blanking():
     with pytest.raises(SlipConfigError, match="slide_window"):
         DetectorConfig.from_values({**SLIDE, "indicator.blanking_time": 0.05,
                                     "indicator.slide_window": 0.04})
+
+
+#: the 100 Hz gait_sim profile's slide rule (config/slip_detector_gait_sim_100hz.yaml)
+SLIDE_100HZ = {"sample_rate_hz": 100.0, "indicator.median_window": 0.05,
+               "indicator.gamma_deg_s2": -800.0, "indicator.slide_distance": 0.015,
+               "indicator.slide_speed": 0.5, "indicator.slide_time": 0.01,
+               "indicator.blanking_time": 0.03}
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_slide_rule_hold_is_counted_in_samples_despite_stamp_jitter(sign):
+    """At 100 Hz a 10 ms hold is two samples; +-0.2 ms of stamp jitter puts every other
+    pair 9.6 ms apart, which must not cost the detection (a fast 3 cm slide the EKF
+    follows over 30-40 ms after the heel strike)."""
+    w = synthetic_walk(n_strides=6, rate_hz=100.0, slips={3: SlipSpec(0.03, 0.06)}, seed=7)
+    data = w.data.copy()
+    data[:, 0] += sign * 2e-4 * (-1.0) ** np.arange(len(data))
+    r = replay(DetectorConfig.from_values(SLIDE_100HZ), data)
+    assert len(r.detections) == 1 and r.counters.slide_detections == 1
+    hs, det = r.detections[0]
+    assert hs == pytest.approx(w.heel_strikes[3], abs=0.02)
+    assert det - hs <= 0.05
+
+
+def test_slide_rule_hold_runs_through_the_blanking():
+    """The blanking guards S_I against the impact ring; the slide rule's hold may start in
+    it, and its detection comes at the blanking's end: a 4 cm slide that the EKF has at
+    x_s >= 15 mm, xdot_s >= 0.5 m/s only at 30 and 40 ms is found with a 40 ms blanking."""
+    w = synthetic_walk(n_strides=6, rate_hz=100.0, slips={3: SlipSpec(0.04, 0.06)}, seed=7)
+    blank40 = DetectorConfig.from_values({**SLIDE_100HZ, "indicator.blanking_time": 0.04})
+    r = replay(blank40, w.data)
+    assert len(r.detections) == 1 and r.counters.slide_detections == 1
+    hs, det = r.detections[0]
+    assert 0.04 - 1e-6 <= det - hs <= 0.045
+    i = np.searchsorted(r.t, det)
+    assert r.x_s[i - 1] >= 0.015 and r.xdot_s[i - 1] >= 0.5  # the hold began in the blanking

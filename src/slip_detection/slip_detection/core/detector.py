@@ -360,11 +360,14 @@ class LegSlipDetector:
         # stamps are floats: 3.56 - 3.53 is 0.0299999..., which must not fall in a 30 ms
         # blanking (at 100 Hz that moved the first test by a whole sample)
         elapsed = b.t - st.t_hs + _STAMP_TOLERANCE
+        # the slide rule's hold runs through the blanking (which guards S_I against the
+        # impact ring of thetaddot_HH); its detection waits for the blanking's end
+        sliding = ind.slide_distance > 0.0 and self._slide(b.t, elapsed)
         if elapsed < ind.blanking_time:
             return
         if slip_condition(b.a_hx_ind, b.thdd, ind):
             self._detect(now)
-        elif ind.slide_distance > 0.0 and self._slide(b.t, elapsed):
+        elif sliding:
             self.counters.slide_detections += 1
             self._detect(now)
 
@@ -377,7 +380,11 @@ class LegSlipDetector:
         ``slide_distance`` with xdot_s >= ``slide_speed`` held for ``slide_time``, within
         ``slide_window`` of the heel strike, and only once v_x^Hip of (5.9) comes from a
         non-slip stance (the default v_x^Hip of a first stance puts the walking-speed error
-        into xdot_s). Heel-strike slips are forward slides, hence the sign.
+        into xdot_s). Heel-strike slips are forward slides, hence the sign. The hold is
+        counted on the nominal sample grid: half a sample period of tolerance, so that stamp
+        jitter never costs a sample (at 100 Hz a 10 ms hold is two samples; with 0.2 ms of
+        jitter their stamps can be 9.8 ms apart, and a 30 mm slide the EKF followed within
+        3 mm went unflagged).
         """
         st = self._stance
         ind = self.cfg.indicator
@@ -391,7 +398,7 @@ class LegSlipDetector:
             return False
         if math.isnan(st.slide_since):
             st.slide_since = t
-        return t - st.slide_since + _STAMP_TOLERANCE >= ind.slide_time
+        return t - st.slide_since + 0.5 * self._period >= ind.slide_time
 
     def _detect(self, now: float) -> None:
         st = self._stance
