@@ -17,8 +17,8 @@ mkdir -p "$OUT" "$(dirname "$TRIAL")"
 say() { printf '[demo] %s\n' "$*"; }
 
 if [ ! -f "$TRIAL" ]; then
-  say "simulating the slip trial $TRIAL (gait_sim: 1.2 m/s, right heel strike on a 0.3 m patch of mu = 0.05)"
-  gait_sim trial -o "$TRIAL" --scenario slip --slip-side right --mu 0.05 --patch-length 0.3 \
+  say "simulating the slip trial $TRIAL (gait_sim: 1.2 m/s, right heel strike on a 0.25 m patch of mu = 0.05: a 3.3 cm slide, recovered)"
+  gait_sim trial -o "$TRIAL" --scenario slip --slip-side right --mu 0.05 --patch-length 0.25 \
     --speed 1.2 --seed 3 --duration 6
 fi
 
