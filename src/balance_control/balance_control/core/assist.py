@@ -168,6 +168,25 @@ class KneeAssist:
     duration: float
 
 
+#: the commands of an episode expire at its end, but not sooner than this after their stamp [s]
+END_EXPIRY_FLOOR = 0.01
+
+
+def _episode_expiry(cfg: AssistConfig, remaining: float) -> float:
+    """Expiry of an episode command ``remaining`` seconds before the episode's end [s].
+
+    ``command_duration`` at most, the episode's end, but never less than
+    :data:`END_EXPIRY_FLOOR`: the command that ends the episode (DISENGAGED) reaches the
+    driver 1-3 ms after its stamp through the pipeline, and a last command that expired
+    first made the driver leave ASSISTING as "stale AssistCommand" instead of "assist
+    released" (the demo trial of session 7). What the floor extends is small: a command
+    ``remaining`` before the end carries an envelope of at most ``torque_rate * remaining``
+    (2 N m per ms at the default rate) and outlives the episode by ``floor - remaining``
+    at most, and only if the ending command never arrives.
+    """
+    return min(cfg.command_duration, max(END_EXPIRY_FLOOR, remaining))
+
+
 def disengaged(duration: float) -> KneeAssist:
     """The safe command: motor off, clutch released."""
     return KneeAssist(
@@ -344,7 +363,7 @@ class KneeAssistPlanner:
         if bound <= 0.0:
             # paused (foot not sliding, recovery still on): clutch kept closed at zero authority
             self._last_torque = 0.0
-            return standby(angle, max(1e-3, min(cfg.command_duration, end - t)))
+            return standby(angle, _episode_expiry(cfg, end - t))
         begin = self._episode_begin
         nominal = self.profile_torque(t, det, hs, begin)
         torque = min(max(nominal, -bound), bound)
@@ -378,5 +397,5 @@ class KneeAssistPlanner:
             damping=cfg.damping * envelope,
             feedforward_torque=min(max(torque, -limit), limit),
             torque_limit=limit,
-            duration=max(1e-3, min(cfg.command_duration, end - t)),
+            duration=_episode_expiry(cfg, end - t),
         )
