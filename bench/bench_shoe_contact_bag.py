@@ -3,7 +3,8 @@
 Reads a gait_sim MCAP bag (raw shoe topics + /ground_truth/{side}/contact), expresses the
 wrenches in the shoe frame as shoe_ingest does (sensor axes = shoe axes, moment moved from
 the sensor origin to the shoe origin), runs the estimator per frame and prints COP and
-normal-force errors through mid-stance (20-80 % of each stance). Without --bag it simulates
+normal-force errors through mid-stance (30-70 % of each stance) and over 20-80 %; a contact
+that the bag's start or end cuts is not a whole stance and is left out. Without --bag it simulates
 a short normal-walking trial with ``gait_sim trial`` first (skipped when gait_sim is absent).
 
     python bench/bench_shoe_contact_bag.py [--bag FILE] [--side left]
@@ -39,8 +40,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bag", type=Path, default=None)
     ap.add_argument("--side", default="left")
-    ap.add_argument("--window", type=float, nargs=2, default=(0.2, 0.8),
-                    help="stance fractions of the evaluated window (mid-stance)")
+    ap.add_argument("--window", type=float, nargs=2, action="append", default=None,
+                    help="stance fractions of an evaluated window (repeatable; default: "
+                         "30-70 %% (mid-stance) and 20-80 %%)")
     args = ap.parse_args()
     bag = args.bag
     if bag is None:
@@ -93,16 +95,24 @@ def main() -> None:
     if a.size == 0:
         print(f"{bag}: no complete frames for {side}")
         return
+    for window in args.window or [(0.3, 0.7), (0.2, 0.8)]:
+        _report(bag, side, a, window)
+
+
+def _report(bag: Path, side: str, a: np.ndarray, window: tuple[float, float]) -> None:
+    """COP and F_n errors over ``window`` (stance fractions) of every whole stance."""
     contact = a[:, 1] > 0.5
-    # stance windows from the ground truth: 20-80 % of each contiguous contact run
+    # stance windows from the ground truth: the window of each contiguous contact run
     mid = np.zeros(len(a), dtype=bool)
     edges = np.flatnonzero(np.diff(np.concatenate([[0], contact.astype(int), [0]])))
     for s0, s1 in zip(edges[::2], edges[1::2], strict=True):
+        if s0 == 0 or s1 == len(a):  # cut by the bag's start or end: not a whole stance
+            continue
         n = s1 - s0
-        mid[s0 + int(args.window[0] * n):s0 + int(args.window[1] * n)] = True
+        mid[s0 + int(window[0] * n):s0 + int(window[1] * n)] = True
     both = mid & (a[:, 5] > 0.5)
     print(f"{bag.name} ({side}): {len(a)} frames, {int(contact.sum())} in contact, "
-          f"{int(mid.sum())} in {args.window[0]:.0%}-{args.window[1]:.0%} of stance, "
+          f"{int(mid.sum())} in {window[0]:.0%}-{window[1]:.0%} of stance, "
           f"{int(both.sum())} with a patch")
     if not both.any():
         return
