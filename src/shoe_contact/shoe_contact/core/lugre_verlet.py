@@ -497,6 +497,9 @@ def _local_kick_linear(bv: FloatArray, z: FloatArray, rho: FloatArray, a_m: floa
     """
     n = rho.shape[0]
     for b in range(n):
+        # _local_kick's Newton update, written out again on purpose: shared through an inlined
+        # helper (session 7) the fastmath code changed and the cached run's transient went
+        # 5.97 -> 5.77 N; the figures' orbit depends on such bits (docs "Session 7")
         r = rho[b]
         e = _exp_neg(r * r * inv_vs2)
         g = muc[b] + dmu[b] * e
